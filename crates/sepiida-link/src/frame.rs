@@ -5,7 +5,9 @@
 //! buffer, counts every kind of bad input, and leaves time to the caller (see
 //! [`crate::signing`]).
 
-use crate::signing::{SignatureClock, SigningKey, Verifier, VerifyError};
+use crate::signing::{
+    ClockEffect, SignatureClock, SigningKey, SigningSetup, Verifier, VerifyError,
+};
 use mavlink::dialects::common::MavMessage;
 use mavlink::{MAVLinkV2MessageRaw, MavHeader, MavlinkVersion, Message};
 
@@ -45,9 +47,16 @@ pub struct LinkStats {
     pub unsupported_flags: u64,
     /// Signed frames whose signature did not match the key.
     pub bad_signatures: u64,
-    /// Signed frames whose timestamp was not newer than the last one of their stream, or
-    /// that opened a new stream more than a minute behind our signature clock.
+    /// Signed frames whose timestamp was not newer than the last one of their stream, at
+    /// or below the restart floor, or that opened a new stream more than a minute behind
+    /// our signature clock.
     pub replayed: u64,
+    /// Signed frames stamped further ahead of our clock than the future limit (vehicle).
+    pub future: u64,
+    /// Datagrams cut short because the frame budget ran out (the rest is dropped unread).
+    pub over_budget_datagrams: u64,
+    /// Bytes dropped unread that way.
+    pub over_budget_bytes: u64,
     /// Messages refused because signing is required and they were not signed.
     pub unsigned_refused: u64,
     /// Messages addressed to another system or component (ignored).
@@ -80,6 +89,30 @@ pub struct Frame {
     pub auth: Auth,
     /// Signature link id and timestamp, when signed.
     pub signature: Option<(u8, u64)>,
+    /// A signed SYSTEM_TIME beyond the future limit: a clock sync for the handler to check
+    /// ([`crate::signing`], rule 3). Such a frame did not move the clock.
+    pub clock_sync: bool,
+}
+
+/// A signed frame with our key whose time was refused: the sender holds the key, so the
+/// vehicle tells it its time.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TimeRefusal {
+    /// Why.
+    pub error: VerifyError,
+    /// The frame's signature time (ticks).
+    pub timestamp: u64,
+}
+
+/// What one datagram cost and brought.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct DatagramReport {
+    /// Candidate frames examined (delivered or refused): what the budget counts.
+    pub candidates: usize,
+    /// Bytes dropped unread because the budget ran out.
+    pub cut_bytes: usize,
+    /// The last frame signed with our key but refused for its time.
+    pub time_refused: Option<TimeRefusal>,
 }
 
 /// What was wrong with one candidate frame.
@@ -88,14 +121,20 @@ enum Reject {
     Unknown,
     Malformed,
     Flags,
-    Signature(VerifyError),
+    Signature(VerifyError, u64),
 }
 
-/// Byte stream in, frames out. Bounded memory; never panics on any input.
+/// Byte stream in, frames out. Bounded memory and bounded work; never panics on any input.
 pub struct Decoder {
     pending: Vec<u8>,
     verifier: Option<Verifier>,
     stats: LinkStats,
+}
+
+/// Work left for one datagram, and what it found.
+struct Work {
+    candidates_left: usize,
+    report: DatagramReport,
 }
 
 impl std::fmt::Debug for Decoder {
@@ -144,6 +183,13 @@ impl Decoder {
         &mut self.stats
     }
 
+    /// Refuse signed frames stamped more than `seconds` ahead of the local clock (the
+    /// vehicle's rule, see [`crate::signing`]).
+    pub fn with_future_limit(mut self, seconds: Option<u64>) -> Self {
+        self.verifier = self.verifier.map(|v| v.with_future_limit(seconds));
+        self
+    }
+
     /// Feed bytes from a stream (serial, TCP); frames may span calls.
     ///
     /// `now_s` and `clock` give the local signature time, used to refuse new signed streams more than a
@@ -154,16 +200,21 @@ impl Decoder {
         now_s: f64,
         clock: Option<&mut SignatureClock>,
         frames: &mut Vec<Frame>,
-    ) {
+    ) -> DatagramReport {
         add(&mut self.stats.bytes_in, input.len() as u64);
         let mut clock = clock;
+        let mut work = Work {
+            candidates_left: usize::MAX,
+            report: DatagramReport::default(),
+        };
         while !input.is_empty() {
             let room = PENDING_CAP - self.pending.len();
             let take = room.min(input.len());
             self.pending.extend_from_slice(&input[..take]);
             input = &input[take..];
-            self.drain(now_s, clock.as_deref_mut(), frames);
+            self.drain(now_s, clock.as_deref_mut(), &mut work, frames);
         }
+        work.report
     }
 
     /// Feed one UDP datagram: a frame never spans datagrams, so whatever is left
@@ -175,31 +226,83 @@ impl Decoder {
         now_s: f64,
         clock: Option<&mut SignatureClock>,
         frames: &mut Vec<Frame>,
-    ) {
+    ) -> DatagramReport {
+        self.push_datagram_bounded(datagram, now_s, clock, usize::MAX, frames)
+    }
+
+    /// [`Decoder::push_datagram`] examining at most `max_candidates` candidate frames
+    /// (delivered or refused, garbage behind a stray marker included): the rest of the
+    /// datagram is dropped unread and counted ([`LinkStats::over_budget_datagrams`],
+    /// [`LinkStats::over_budget_bytes`]). The work per datagram is then bounded whatever
+    /// its packing: at most `max_candidates` CRCs and signature checks, and one pass over
+    /// its bytes.
+    pub fn push_datagram_bounded(
+        &mut self,
+        datagram: &[u8],
+        now_s: f64,
+        clock: Option<&mut SignatureClock>,
+        max_candidates: usize,
+        frames: &mut Vec<Frame>,
+    ) -> DatagramReport {
         let mut clock = clock;
-        self.push(datagram, now_s, clock.as_deref_mut(), frames);
+        add(&mut self.stats.bytes_in, datagram.len() as u64);
+        let mut work = Work {
+            candidates_left: max_candidates,
+            report: DatagramReport::default(),
+        };
+        let mut input = datagram;
+        while !input.is_empty() && work.candidates_left > 0 {
+            let room = PENDING_CAP - self.pending.len();
+            let take = room.min(input.len());
+            self.pending.extend_from_slice(&input[..take]);
+            input = &input[take..];
+            self.drain(now_s, clock.as_deref_mut(), &mut work, frames);
+        }
+        if work.candidates_left == 0 {
+            let cut = input.len() + self.pending.len();
+            self.pending.clear();
+            if cut > 0 {
+                work.report.cut_bytes = cut;
+                add(&mut self.stats.over_budget_datagrams, 1);
+                add(&mut self.stats.over_budget_bytes, cut as u64);
+            }
+            return work.report;
+        }
         if !self.pending.is_empty() {
             self.stats.truncated = self.stats.truncated.saturating_add(1);
         }
         // What is left cannot complete. It may be a cut-off frame, or a stray marker whose
         // length field ran past the end with real frames behind it: step past the marker
-        // and look again, until nothing is left. (Under MAX_FRAME_LEN bytes remain, so this
-        // costs little even for hostile input.)
+        // and look again, until nothing is left. (Under MAX_FRAME_LEN bytes remain, and
+        // every look counts against the budget.)
         while !self.pending.is_empty() {
+            if work.candidates_left == 0 {
+                let cut = self.pending.len();
+                self.pending.clear();
+                work.report.cut_bytes += cut;
+                add(&mut self.stats.over_budget_datagrams, 1);
+                add(&mut self.stats.over_budget_bytes, cut as u64);
+                break;
+            }
             self.pending.remove(0);
             add(&mut self.stats.garbage_bytes, 1);
-            self.drain(now_s, clock.as_deref_mut(), frames);
+            self.drain(now_s, clock.as_deref_mut(), &mut work, frames);
         }
+        work.report
     }
 
     fn drain(
         &mut self,
         now_s: f64,
         mut clock: Option<&mut SignatureClock>,
+        work: &mut Work,
         frames: &mut Vec<Frame>,
     ) {
         let mut start = 0;
         loop {
+            if work.candidates_left == 0 {
+                break;
+            }
             let Some(off) = self.pending[start..]
                 .iter()
                 .position(|&b| b == STX_V2 || b == STX_V1)
@@ -218,6 +321,8 @@ impl Decoder {
             if avail.len() < n {
                 break;
             }
+            work.candidates_left -= 1;
+            work.report.candidates += 1;
             let candidate = &self.pending[start..start + n];
             match check(
                 candidate,
@@ -252,12 +357,17 @@ impl Decoder {
                             add(&mut s.unsupported_flags, 1);
                             1
                         }
-                        Reject::Signature(VerifyError::BadSignature) => {
+                        Reject::Signature(VerifyError::BadSignature, _) => {
                             add(&mut s.bad_signatures, 1);
                             n
                         }
-                        Reject::Signature(_) => {
-                            add(&mut s.replayed, 1);
+                        Reject::Signature(error, timestamp) => {
+                            if error == VerifyError::Future {
+                                add(&mut s.future, 1);
+                            } else {
+                                add(&mut s.replayed, 1);
+                            }
+                            work.report.time_refused = Some(TimeRefusal { error, timestamp });
                             n
                         }
                     };
@@ -323,6 +433,7 @@ fn check(
     let signed = v2 && b[2] & IFLAG_SIGNED != 0;
     let mut auth = Auth::Unsigned;
     let mut signature = None;
+    let mut clock_sync = false;
     if signed {
         let s = crc_at + 2;
         let mut ts = [0u8; 8];
@@ -333,9 +444,10 @@ fn check(
             let mut raw = [0u8; mavlink::consts::MAX_FRAME_SIZE];
             raw[..b.len()].copy_from_slice(b);
             let raw = MAVLinkV2MessageRaw::from_bytes_unparsed(raw);
-            verifier
+            let effect = verifier
                 .verify(&raw, clock, now_s)
-                .map_err(Reject::Signature)?;
+                .map_err(|e| Reject::Signature(e, ts))?;
+            clock_sync = effect == ClockEffect::SyncCandidate;
             auth = Auth::Signed;
         }
     }
@@ -356,6 +468,7 @@ fn check(
         message,
         auth,
         signature,
+        clock_sync,
     })
 }
 
@@ -429,4 +542,20 @@ impl Encoder {
         }
         raw.raw_bytes().to_vec()
     }
+}
+
+/// The decoder, encoder and signature clock of one end of the link (vehicle or ground), from
+/// its ids and signing set-up: both ends build them the same way.
+pub(crate) fn codec(
+    system_id: u8,
+    component_id: u8,
+    signing: Option<SigningSetup>,
+) -> (Decoder, Encoder, Option<SignatureClock>) {
+    let decoder = Decoder::new(signing.as_ref().map(|s| s.key.clone()));
+    let encoder = Encoder::new(
+        system_id,
+        component_id,
+        signing.as_ref().map(|s| (s.key.clone(), s.link_id)),
+    );
+    (decoder, encoder, signing.map(|s| s.clock))
 }

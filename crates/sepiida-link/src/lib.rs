@@ -63,12 +63,14 @@ pub mod vehicle;
 pub use frame::{Auth, Decoder, Encoder, Frame, LinkStats};
 pub use ftp::{DirEntry, DirectoryFiles, FileError, MemoryFiles, VehicleFiles};
 pub use ground::{
-    Command, Exchange, FtpDownload, FtpList, FtpUpload, GcsError, GroundConfig, GroundLink, Inbox,
-    ParamEntry, ParamGet, ParamList, ParamSet, Retry, StatusText, Target, VehicleView,
+    Command, Exchange, FtpCrc, FtpDownload, FtpList, FtpUpload, GcsError, GroundConfig, GroundLink,
+    Inbox, ParamEntry, ParamGet, ParamList, ParamSet, Retry, StatusText, Target, VehicleView,
 };
 pub use mapping::GliderMode;
-pub use signing::{SignatureClock, SigningKey};
-pub use vehicle::{SigningSetup, TelemetryRates, VehicleConfig, VehicleLink, mission_from_upload};
+pub use signing::{SignatureClock, SigningKey, SigningSetup};
+pub use vehicle::{
+    LinkBudget, Received, TelemetryRates, VehicleConfig, VehicleLink, mission_from_upload,
+};
 
 /// The `mavlink` crate, re-exported so users name the same message types.
 pub use mavlink;

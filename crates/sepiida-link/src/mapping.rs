@@ -27,6 +27,7 @@
 
 use mavlink::dialects::common::*;
 use mavlink::types::CharArray;
+use sepiida_fsw::Mode;
 use sepiida_fsw::params::{ParamKind, ParamSpec};
 
 /// The flight-software mode as MAVLink sees it (the `custom_mode` values).
@@ -55,9 +56,15 @@ impl GliderMode {
         GliderMode::Surfaced,
     ];
 
-    /// From the flight software's `Mode::name()`.
-    pub fn from_name(name: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|m| m.name() == name)
+    /// The flight software's mode as MAVLink spells it.
+    pub fn of(mode: &Mode) -> Self {
+        match mode {
+            Mode::Idle => GliderMode::Idle,
+            Mode::Mission => GliderMode::Mission,
+            Mode::Complete => GliderMode::Complete,
+            Mode::Abort(_) => GliderMode::Abort,
+            Mode::Surfaced(_) => GliderMode::Surfaced,
+        }
     }
 
     /// From HEARTBEAT or DO_SET_MODE `custom_mode`.
@@ -139,10 +146,44 @@ pub fn text_of<const N: usize>(c: &CharArray<N>) -> String {
 /// Longest STATUSTEXT we send, in chunks of 50 bytes (the rest is cut).
 pub const MAX_STATUSTEXT_LEN: usize = 4 * 50;
 
-/// STATUSTEXT messages for `text`: one when it fits in 50 bytes, else chunks sharing the
-/// non-zero `id` with `chunk_seq` 0, 1, … (MAVLink 2 long STATUSTEXT); the last chunk is
-/// shorter than 50 bytes (an empty one is added if needed) so the receiver knows it ended.
+/// `text` in ASCII: the units and signs our messages use (m·s, cm³, µs, °, ≤, −, …) spelt
+/// out, anything else as `?`. STATUSTEXT is a `char` array: pymavlink decodes it as ASCII,
+/// and a client that does not reassemble UTF-8 across chunks would show broken characters.
+pub fn ascii_safe(text: &str) -> std::borrow::Cow<'_, str> {
+    if text.is_ascii() {
+        return std::borrow::Cow::Borrowed(text);
+    }
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        match c {
+            c if c.is_ascii() => out.push(c),
+            '·' | '×' => out.push('*'),
+            '²' => out.push_str("^2"),
+            '³' => out.push_str("^3"),
+            'µ' | 'μ' => out.push('u'),
+            '°' => out.push_str(" deg"),
+            '≤' => out.push_str("<="),
+            '≥' => out.push_str(">="),
+            '±' => out.push_str("+/-"),
+            '−' | '–' | '—' => out.push('-'),
+            '…' => out.push_str("..."),
+            '→' => out.push_str("->"),
+            '‘' | '’' => out.push('\''),
+            '“' | '”' => out.push('"'),
+            'θ' => out.push_str("theta"),
+            _ => out.push('?'),
+        }
+    }
+    std::borrow::Cow::Owned(out)
+}
+
+/// STATUSTEXT messages for `text` (made ASCII by [`ascii_safe`]): one when it fits in 50
+/// bytes, else chunks sharing the non-zero `id` with `chunk_seq` 0, 1, … (MAVLink 2 long
+/// STATUSTEXT); the last chunk is shorter than 50 bytes (an empty one is added if needed) so
+/// the receiver knows it ended.
 pub fn statustext(severity: MavSeverity, text: &str, id: u16) -> Vec<MavMessage> {
+    let text = ascii_safe(text);
+    let text = text.as_ref();
     let mut end = text.len().min(MAX_STATUSTEXT_LEN);
     while !text.is_char_boundary(end) {
         end -= 1;

@@ -5,19 +5,43 @@
 //! link id ‖ timestamp), computed by the `mavlink` crate
 //! ([`MAVLinkV2MessageRaw::calculate_signature`]). What is ours is the time and the replay
 //! state, because the crate's `SigningData` reads `SystemTime` and the Raspberry Pi 2 has
-//! no real-time clock:
+//! no real-time clock.
 //!
-//! - Timestamps are in 10 µs units since 2015-01-01 00:00 UTC (48 bits), strictly
-//!   increasing for everything we sign.
-//! - The vehicle cannot know the date at boot. It persists the last timestamp it used
-//!   ([`SignatureClock::last`]; the host stores it, at least every
-//!   [`PERSIST_INTERVAL_S`]) and resumes from it plus that interval
-//!   ([`SignatureClock::resume`]), so a crash between two saves never reuses a timestamp.
-//!   Every verified frame from a ground station with a real clock moves the vehicle's clock
-//!   forward to the ground's time, as the specification asks.
-//! - A frame is refused when its timestamp is not newer than the last one accepted from
-//!   the same (link id, system, component) stream, or, for a stream not seen before, when
-//!   it is more than a minute older than the local clock.
+//! # The time rules
+//!
+//! Timestamps are in 10 µs units since 2015-01-01 00:00 UTC (48 bits), strictly increasing
+//! for everything we sign. A signed frame is accepted when its signature matches and:
+//!
+//! 1. **Newer than its stream.** Its timestamp is above the last one accepted from the same
+//!    (link id, system, component) stream; a stream not seen before may start at most a
+//!    minute behind the local clock (the specification's window).
+//! 2. **Nothing from before a restart.** The vehicle persists its clock
+//!    ([`SignatureClock::last`]) whenever it has moved [`PERSIST_STEP_S`] since the last
+//!    save (so also at once after a jump) and at least every [`PERSIST_INTERVAL_S`]. After a
+//!    restart ([`SignatureClock::resume`]) it accepts no frame at or below the persisted
+//!    value plus [`RESUME_STEP_S`]: every frame it accepted or signed before the crash is
+//!    below that, so a recording made before a `kill -9` cannot be replayed after it,
+//!    however soon the restart. The vehicle's own clock starts there, so a ground station
+//!    that follows the vehicle's time (ours does, as the specification asks) is above the
+//!    floor from its next frame.
+//! 3. **Not far in the future.** On the vehicle, a frame stamped more than
+//!    [`FUTURE_LIMIT_S`] ahead of the local clock is refused (counted as `future`) and does
+//!    not move the clock: one frame from a key holder whose clock is a year ahead would
+//!    otherwise move the vehicle's clock (and its persisted value) a year ahead and lock out
+//!    every ground station with a correct clock. The one exception is a clock sync: a signed
+//!    SYSTEM_TIME whose `time_unix_usec` agrees with its own signature time within
+//!    [`SYNC_AGREEMENT_S`] moves the vehicle's clock forward to it however far (a vehicle
+//!    without a real-time clock that was off for days is behind every ground station; a
+//!    key holder brings it up to date this way, and `sepiida gcs` does at the start of each
+//!    session). The clock never moves backward, so a replayed sync cannot undo anything.
+//! 4. **Followed forward otherwise.** A verified frame ahead of the local clock (within the
+//!    limit) moves it forward, as the specification asks; the ground does this with no
+//!    limit, so a ground station catches up with a vehicle that is ahead of it.
+//!
+//! A ground station whose frames are refused as too old (its clock is behind the
+//! vehicle's) is answered with a signed HEARTBEAT at most once a second, so that it learns
+//! the vehicle's time and its next frame is accepted: no correct-clock key holder is locked
+//! out by a vehicle that runs ahead.
 
 use mavlink::MAVLinkV2MessageRaw;
 use std::io::{Read, Write};
@@ -27,9 +51,22 @@ use std::path::Path;
 pub const TICKS_PER_S: f64 = 100_000.0;
 /// Seconds from the Unix epoch to 2015-01-01 00:00 UTC, MAVLink's signing epoch.
 pub const EPOCH_2015_UNIX_S: u64 = 1_420_070_400;
-/// How often the host should persist [`SignatureClock::last`] (s); [`SignatureClock::resume`]
-/// jumps ahead by this much.
-pub const PERSIST_INTERVAL_S: u64 = 60;
+/// The host persists [`SignatureClock::last`] at least this often (s), and whenever it has
+/// moved [`PERSIST_STEP_S`] since the last save (see `VehicleLink::timestamp_to_persist`).
+pub const PERSIST_INTERVAL_S: u64 = 10;
+/// A clock that moved this far (s of signature time) since the last save is saved again:
+/// a jump to a ground station's time is on disk within one save, not ten seconds later.
+pub const PERSIST_STEP_S: u64 = 5;
+/// After a restart the clock resumes, and the replay floor sits, this far (s) above the
+/// persisted value: more than [`PERSIST_STEP_S`] plus the time a save can take, so every
+/// timestamp used or accepted before the crash is below it.
+pub const RESUME_STEP_S: u64 = 30;
+/// On the vehicle, signed frames stamped more than this far (s) ahead of the local clock are
+/// refused (rule 3 of the module documentation).
+pub const FUTURE_LIMIT_S: u64 = 300;
+/// A SYSTEM_TIME clock sync is believed when its `time_unix_usec` and its signature time
+/// agree within this (s).
+pub const SYNC_AGREEMENT_S: u64 = 10;
 /// A new stream may start at most this far behind the local clock (ticks): one minute,
 /// as in the specification and the `mavlink` crate.
 const NEW_STREAM_WINDOW: u64 = 60 * 100_000;
@@ -39,6 +76,18 @@ const NEW_STREAM_WINDOW: u64 = 60 * 100_000;
 const MAX_STREAMS: usize = 64;
 /// The 48-bit timestamp's largest value.
 const TS_MAX: u64 = (1 << 48) - 1;
+
+/// Signing set-up for one side of the link.
+#[derive(Debug, Clone)]
+pub struct SigningSetup {
+    /// The shared key.
+    pub key: SigningKey,
+    /// Our link id (goes in the signatures we make).
+    pub link_id: u8,
+    /// Our signature clock (for the vehicle: [`SignatureClock::resume`] from the persisted
+    /// timestamp).
+    pub clock: SignatureClock,
+}
 
 /// A 32-byte signing key. Its `Debug` does not show the bytes.
 #[derive(Clone, PartialEq, Eq)]
@@ -166,6 +215,9 @@ pub struct SignatureClock {
     origin_s: Option<f64>,
     /// Last timestamp handed out or accepted.
     last: u64,
+    /// Frames stamped at or below this are refused: the persisted value plus
+    /// [`RESUME_STEP_S`] after a restart, 0 for a clock that never ran before.
+    floor: u64,
 }
 
 impl SignatureClock {
@@ -177,13 +229,32 @@ impl SignatureClock {
             base: t,
             origin_s: None,
             last: t.saturating_sub(1),
+            floor: 0,
         }
     }
 
     /// A vehicle's clock after a restart: the persisted last timestamp plus
-    /// [`PERSIST_INTERVAL_S`], so timestamps used after the last save are never reused.
+    /// [`RESUME_STEP_S`], which is also the replay floor (nothing stamped at or below it
+    /// is accepted), so no frame from before the restart is reused or accepted.
     pub fn resume(persisted_last: u64) -> Self {
-        Self::starting_at(persisted_last.saturating_add(PERSIST_INTERVAL_S * 100_000))
+        Self::resume_with_system_time(persisted_last, 0)
+    }
+
+    /// [`SignatureClock::resume`] on a host whose system clock reads `system_ticks`: the
+    /// clock starts at the later of the two (a host with a right clock signs at the right
+    /// time from its first frame); the floor stays the persisted value plus the step.
+    pub fn resume_with_system_time(persisted_last: u64, system_ticks: u64) -> Self {
+        let floor = persisted_last
+            .saturating_add(RESUME_STEP_S * 100_000)
+            .min(TS_MAX);
+        let mut c = Self::starting_at(floor.max(system_ticks));
+        c.floor = floor;
+        c
+    }
+
+    /// Frames stamped at or below this are refused (see [`SignatureClock::resume`]).
+    pub fn floor(&self) -> u64 {
+        self.floor
     }
 
     /// A clock set from Unix time in seconds (a ground station's `SystemTime`).
@@ -222,6 +293,11 @@ impl SignatureClock {
         self.last = self.last.max(ticks);
     }
 
+    /// A clock sync (rule 3): move forward to `ticks` however far; never backward.
+    pub fn sync(&mut self, ticks: u64, now_s: f64) {
+        self.observe(ticks, now_s);
+    }
+
     /// The last timestamp used or accepted: what the host persists.
     pub fn last(&self) -> u64 {
         self.last
@@ -233,17 +309,47 @@ impl SignatureClock {
 pub enum VerifyError {
     /// The signature does not match our key.
     BadSignature,
-    /// Not newer than the last frame of its stream.
+    /// Not newer than the last frame of its stream, or at or below the restart floor.
     Replayed,
     /// A new stream more than a minute behind our clock.
     TooOld,
+    /// Stamped more than the future limit ahead of our clock.
+    Future,
+}
+
+impl VerifyError {
+    /// The signature matched: the sender holds the key, only its time was refused.
+    pub fn authentic(self) -> bool {
+        self != VerifyError::BadSignature
+    }
+}
+
+/// What a verified frame may do to the local clock.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ClockEffect {
+    /// Moved the clock forward (or left it, when behind it).
+    Followed,
+    /// A candidate clock sync (SYSTEM_TIME) beyond the future limit: accepted, but the clock
+    /// moves only once the handler has checked its content ([`SignatureClock::sync`]).
+    SyncCandidate,
+}
+
+/// One signed stream: link id, system id, component id.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct StreamId {
+    link: u8,
+    system: u32,
+    component: u8,
 }
 
 /// Verifies signatures and remembers the last timestamp of each stream.
 #[derive(Debug, Clone)]
 pub struct Verifier {
     key: SigningKey,
-    streams: Vec<((u8, u32, u8), u64)>,
+    streams: Vec<(StreamId, u64)>,
+    /// Ticks ahead of the local clock beyond which frames are refused (None: no limit, the
+    /// ground's setting).
+    future_limit: Option<u64>,
     /// Highest timestamp of any stream forgotten to stay within MAX_STREAMS: a forgotten
     /// stream coming back must be newer than this, so forgetting never opens a replay.
     forgotten_floor: u64,
@@ -255,8 +361,16 @@ impl Verifier {
         Self {
             key,
             streams: Vec::new(),
+            future_limit: None,
             forgotten_floor: 0,
         }
+    }
+
+    /// Refuse frames stamped more than `seconds` ahead of the local clock (the vehicle's
+    /// rule 3); None: no limit.
+    pub fn with_future_limit(mut self, seconds: Option<u64>) -> Self {
+        self.future_limit = seconds.map(|s| s.saturating_mul(100_000));
+        self
     }
 
     /// Check a signed frame received at local time `now_s`; on success its stream's
@@ -266,7 +380,7 @@ impl Verifier {
         raw: &MAVLinkV2MessageRaw,
         clock: Option<&mut SignatureClock>,
         now_s: f64,
-    ) -> Result<(), VerifyError> {
+    ) -> Result<ClockEffect, VerifyError> {
         let mut expected = [0u8; 6];
         raw.calculate_signature(self.key.bytes(), &mut expected);
         // Compare every byte so timing does not tell how much of a forgery matched.
@@ -278,7 +392,25 @@ impl Verifier {
             return Err(VerifyError::BadSignature);
         }
         let ts = raw.signature_timestamp();
-        let stream = (raw.signature_link_id(), raw.system_id(), raw.component_id());
+        let local = clock.as_ref().map_or(0, |c| c.now(now_s));
+        if clock.as_ref().is_some_and(|c| ts <= c.floor()) {
+            return Err(VerifyError::Replayed);
+        }
+        let mut effect = ClockEffect::Followed;
+        if let Some(limit) = self.future_limit
+            && clock.is_some()
+            && ts > local.saturating_add(limit)
+        {
+            if raw.message_id() != SYSTEM_TIME_ID {
+                return Err(VerifyError::Future);
+            }
+            effect = ClockEffect::SyncCandidate;
+        }
+        let stream = StreamId {
+            link: raw.signature_link_id(),
+            system: raw.system_id(),
+            component: raw.component_id(),
+        };
         match self.streams.iter_mut().find(|(k, _)| *k == stream) {
             Some((_, last)) => {
                 if ts <= *last {
@@ -290,7 +422,6 @@ impl Verifier {
                 if ts <= self.forgotten_floor {
                     return Err(VerifyError::Replayed);
                 }
-                let local = clock.as_ref().map_or(0, |c| c.now(now_s));
                 if ts.saturating_add(NEW_STREAM_WINDOW) < local {
                     return Err(VerifyError::TooOld);
                 }
@@ -303,9 +434,14 @@ impl Verifier {
                 self.streams.push((stream, ts));
             }
         }
-        if let Some(c) = clock {
+        if effect == ClockEffect::Followed
+            && let Some(c) = clock
+        {
             c.observe(ts, now_s);
         }
-        Ok(())
+        Ok(effect)
     }
 }
+
+/// SYSTEM_TIME's message id (the clock sync of rule 3).
+const SYSTEM_TIME_ID: u32 = 2;

@@ -16,6 +16,12 @@ fn load(b: &mut Bench) {
 fn refused(e: GcsError) -> String {
     match e {
         GcsError::Refused { reason, .. } => reason,
+        GcsError::CommandRefused {
+            result,
+            reason: Some(r),
+            ..
+        } => format!("{result:?}: {r}"),
+        GcsError::CommandRefused { result, .. } => format!("{result:?}"),
         other => panic!("not a refusal: {other}"),
     }
 }

@@ -6,7 +6,7 @@ mod common;
 use common::Bench;
 use sepiida_link::mapping::chars;
 use sepiida_link::mavlink::dialects::common::*;
-use sepiida_link::{Decoder, ParamSet, Retry};
+use sepiida_link::{Decoder, LinkBudget, ParamSet, Retry};
 use std::time::Instant;
 
 #[test]
@@ -51,7 +51,7 @@ fn one_hundred_thousand_messages_leave_the_link_working() {
         let t = i as f64 * 1e-4; // 10 000 messages per second of vehicle time
         b.link.receive(
             t,
-            &frames[i % frames.len()],
+            &frames[(i + i / 5) % frames.len()],
             &mut b.fsw,
             &mut b.files,
             &mut out,
@@ -65,8 +65,28 @@ fn one_hundred_thousand_messages_leave_the_link_working() {
         1e5 / dt
     );
     let s = b.link.stats();
-    assert_eq!(s.frames_in, 100_000);
-    assert_eq!(s.not_for_us, 20_000);
+    // The link examines at most its budget of the 10 000 frames a second offered: 2000 a
+    // second over the 10 s, plus the burst of 200 saved up at the start; every other
+    // datagram is counted and dropped unread.
+    let budget = LinkBudget::default();
+    let most = (budget.frames_per_s * 10.0 + budget.frame_burst) as u64;
+    assert!(
+        s.frames_in <= most,
+        "{} frames in, budget {most}",
+        s.frames_in
+    );
+    assert!(
+        s.frames_in >= most - 10,
+        "{} frames in, budget {most}",
+        s.frames_in
+    );
+    assert_eq!(s.frames_in + s.over_budget_datagrams, 100_000, "{s:?}");
+    // About one in five of those examined was addressed elsewhere (the budget admits about
+    // every fifth datagram; the order below rotates the kinds so it admits all of them).
+    assert!(
+        s.not_for_us > s.frames_in / 6 && s.not_for_us < s.frames_in / 4,
+        "{s:?}"
+    );
     // Every refused set was answered, and none changed the gain.
     assert_eq!(b.fsw.params().get("PIT_KP"), Some(0.3));
     // The reply to each input is bounded: at most an ACK and a reason, or a value and a

@@ -157,11 +157,15 @@ fn two_hundred_thousand_frames_through_the_vehicle_link() {
         let mut files = MemoryFiles::new();
         files.insert("/logs/a.mcap", vec![7; 1000]);
         let mut out = Vec::new();
+        let mut streamed = Vec::new();
         let mut stream = Decoder::default();
         let mut frames = Vec::new();
         for i in 0..100_000 {
             let f = mutate(&mut rng, &corpus);
             link.receive(i as f64 * 1e-3, &f, &mut fsw, &mut files, &mut out);
+            // Whatever streams the mutations started run too.
+            link.poll(i as f64 * 1e-3, &fsw, &mut files, &mut streamed);
+            streamed.clear();
             // The same bytes as a stream, split anywhere.
             let cut = rng.below(f.len() + 1);
             stream.push(&f[..cut], 0.0, None, &mut frames);

@@ -22,8 +22,12 @@ fn flight_log(n: usize) -> Vec<u8> {
     let ch = log.channel("cycle").unwrap();
     for i in 0..n {
         let t = i as f64 * 0.02;
-        log.write(ch, (t * 1e9) as u64, &record(t, "MISSION", vec![]))
-            .unwrap();
+        log.write(
+            ch,
+            (t * 1e9) as u64,
+            &record(t, sepiida_link::GliderMode::Mission, vec![]),
+        )
+        .unwrap();
     }
     log.finish().unwrap().into_inner()
 }

@@ -55,17 +55,19 @@ fn upload_refused_returns_the_validation_message_and_changes_nothing() {
             Retry::default(),
         ))
         .unwrap_err();
-    let GcsError::Refused { reason, .. } = &e else {
+    let GcsError::FtpRefused { text: reason, .. } = &e else {
         panic!("{e}")
     };
     assert!(
         reason.starts_with("mission refused: `step[0].pitch_deg` = 95 is not allowed"),
         "{reason}"
     );
-    // The same message as STATUSTEXT, for a GCS that only shows those.
+    // The same message as STATUSTEXT, for a GCS that only shows those (in ASCII there:
+    // `±` spelt `+/-`).
     let text = b.ground.view().texts.back().unwrap();
     assert_eq!(text.severity, MavSeverity::MAV_SEVERITY_ERROR);
-    assert_eq!(&text.text, reason);
+    assert_eq!(text.text, sepiida_link::mapping::ascii_safe(reason));
+    assert!(text.text.is_ascii(), "{}", text.text);
     assert_eq!(b.files.get(MISSION_PATH), None);
     let e = b
         .run(&mut Command::start_mission(t, Retry::default()))

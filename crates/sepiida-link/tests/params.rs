@@ -170,7 +170,7 @@ fn refused_set_answers_the_unchanged_value_and_a_statustext_reason() {
         GcsError::ParamRefused {
             name: "LOOP_HZ".into(),
             current: Some(50.0),
-            reason: "`LOOP_HZ` = 50.5 refused: allowed [10, 200] Hz (whole number)".into(),
+            reason: Some("`LOOP_HZ` = 50.5 refused: allowed [10, 200] Hz (whole number)".into()),
         }
     );
     // A rule across parameters is a refusal like any other.
@@ -192,7 +192,7 @@ fn refused_set_answers_the_unchanged_value_and_a_statustext_reason() {
         GcsError::ParamRefused {
             name: "NOPE".into(),
             current: None,
-            reason: "no parameter named `NOPE`".into()
+            reason: Some("no parameter named `NOPE`".into())
         }
     );
 }

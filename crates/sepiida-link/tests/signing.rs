@@ -12,7 +12,7 @@ use sepiida_link::mavlink::{
     MavHeader, MavlinkReader, MavlinkVersion, SigningConfig, SigningData, write_v2_msg,
     write_v2_msg_signed,
 };
-use sepiida_link::signing::PERSIST_INTERVAL_S;
+use sepiida_link::signing::RESUME_STEP_S;
 use sepiida_link::{
     GroundConfig, GroundLink, Inbox, ParamSet, Retry, SignatureClock, SigningKey, SigningSetup,
     VehicleConfig, VehicleLink,
@@ -285,8 +285,8 @@ fn a_new_stream_an_hour_behind_the_vehicle_clock_is_refused() {
 
 #[test]
 fn the_ground_accepts_the_vehicle_once_the_vehicle_has_heard_its_time() {
-    // Fresh boot: the vehicle's clock is its persisted time (here 0 + one minute), far
-    // behind the ground's real clock, so its signed frames look a minute-plus old.
+    // Fresh boot: the vehicle's clock is its persisted time (here 0 + the resume step), far
+    // behind the ground's real clock, so its signed frames look years old.
     let mut b = Bench::signed();
     let read = MavMessage::PARAM_REQUEST_READ(PARAM_REQUEST_READ_DATA {
         param_index: 1,
@@ -300,10 +300,16 @@ fn the_ground_accepts_the_vehicle_once_the_vehicle_has_heard_its_time() {
     b.deliver(&unsigned);
     assert_eq!(b.ground.stats().frames_in, 0);
     assert_eq!(b.ground.stats().replayed, 1, "refused as too old");
-    // The ground's signed heartbeat carries its time; from then on the vehicle signs with
-    // timestamps the ground accepts.
+    // Its signed heartbeat is stamped far ahead of the vehicle's clock: refused (the
+    // vehicle does not jump to any key holder's time)…
     let hb = b.ground.heartbeat_due(0.0).unwrap();
     b.send(&hb);
+    assert_eq!(b.link.stats().future, 1);
+    // … but its time sync (SYSTEM_TIME, signed, agreeing with its signature time) moves the
+    // vehicle's clock up, and from then on the vehicle signs with timestamps the ground
+    // accepts.
+    let sync = b.ground.time_sync_due(0.0).unwrap();
+    b.send(&sync);
     b.deliver(&unsigned);
     assert_eq!(b.ground.stats().frames_in, 1);
 }
@@ -352,6 +358,9 @@ fn unsigned_reads_are_answered_unless_configured_off() {
     let mut files = sepiida_link::MemoryFiles::new();
     let mut out = Vec::new();
     link.receive(0.0, &bytes, &mut fsw, &mut files, &mut out);
+    let mut streamed = Vec::new();
+    link.poll(1.0, &fsw, &mut files, &mut streamed);
+    assert!(out.is_empty() && streamed.is_empty(), "no answer at all");
     let mut ground = GroundLink::new(GroundConfig::default());
     let mut inbox = Inbox::default();
     for d in &out {
@@ -424,7 +433,12 @@ fn key_files_are_hex_and_private() {
 fn signature_clock_is_monotonic_and_resumes_past_the_persisted_time() {
     let mut c = SignatureClock::resume(1_000);
     let a = c.stamp(10.0);
-    assert_eq!(a, 1_000 + PERSIST_INTERVAL_S * 100_000);
+    assert_eq!(a, 1_000 + RESUME_STEP_S * 100_000);
+    assert_eq!(
+        c.floor(),
+        a,
+        "nothing at or below the resumed time is accepted"
+    );
     // Same instant: still strictly increasing.
     assert_eq!(c.stamp(10.0), a + 1);
     // 2 s later: 200 000 ticks later.

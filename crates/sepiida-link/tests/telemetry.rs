@@ -21,22 +21,22 @@ fn decode_with_mavlink_crate(bytes: &[u8]) -> MavMessage {
 #[test]
 fn heartbeat_says_submarine_and_maps_every_mode() {
     let expected = [
-        ("IDLE", 1, false, MavState::MAV_STATE_STANDBY),
-        ("MISSION", 2, true, MavState::MAV_STATE_ACTIVE),
-        ("COMPLETE", 3, false, MavState::MAV_STATE_STANDBY),
-        ("ABORT", 4, true, MavState::MAV_STATE_EMERGENCY),
-        ("SURFACED", 5, false, MavState::MAV_STATE_CRITICAL),
+        (GliderMode::Idle, 1, false, MavState::MAV_STATE_STANDBY),
+        (GliderMode::Mission, 2, true, MavState::MAV_STATE_ACTIVE),
+        (GliderMode::Complete, 3, false, MavState::MAV_STATE_STANDBY),
+        (GliderMode::Abort, 4, true, MavState::MAV_STATE_EMERGENCY),
+        (GliderMode::Surfaced, 5, false, MavState::MAV_STATE_CRITICAL),
     ];
     for (name, custom, armed, status) in expected {
         let mut link = VehicleLink::new(VehicleConfig::default());
         let mut out = Vec::new();
-        link.telemetry(0.0, &record(0.0, name, vec![]), &mut out);
+        link.telemetry(0.0, name, &record(0.0, name, vec![]), &mut out);
         let MavMessage::HEARTBEAT(hb) = decode_with_mavlink_crate(&out[0]) else {
             panic!("first frame is not a heartbeat")
         };
         assert_eq!(hb.mavtype, MavType::MAV_TYPE_SUBMARINE);
         assert_eq!(hb.autopilot, MavAutopilot::MAV_AUTOPILOT_GENERIC);
-        assert_eq!(hb.custom_mode, custom, "{name}");
+        assert_eq!(hb.custom_mode, custom, "{name:?}");
         assert!(
             hb.base_mode
                 .contains(MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED)
@@ -45,10 +45,10 @@ fn heartbeat_says_submarine_and_maps_every_mode() {
             hb.base_mode
                 .contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED),
             armed,
-            "{name}"
+            "{name:?}"
         );
-        assert_eq!(hb.system_status, status, "{name}");
-        assert_eq!(GliderMode::from_custom_mode(custom).unwrap().name(), name);
+        assert_eq!(hb.system_status, status, "{name:?}");
+        assert_eq!(GliderMode::from_custom_mode(custom), Some(name));
     }
 }
 
@@ -57,7 +57,12 @@ fn telemetry_round_trips_into_the_ground_view() {
     let mut link = VehicleLink::new(VehicleConfig::default());
     let mut ground = GroundLink::new(GroundConfig::default());
     let mut out = Vec::new();
-    link.telemetry(12.5, &record(12.5, "MISSION", vec![]), &mut out);
+    link.telemetry(
+        12.5,
+        GliderMode::Mission,
+        &record(12.5, GliderMode::Mission, vec![]),
+        &mut out,
+    );
     let mut inbox = Inbox::default();
     for d in &out {
         ground.receive(12.5, d, &mut inbox);
@@ -121,7 +126,12 @@ fn streams_follow_their_rates_over_a_second_of_cycles() {
     let mut msgs = Vec::new();
     for k in 0..50 {
         let t = k as f64 * 0.02;
-        link.telemetry_messages(t, &record(t, "IDLE", vec![]), &mut msgs);
+        link.telemetry_messages(
+            t,
+            GliderMode::Idle,
+            &record(t, GliderMode::Idle, vec![]),
+            &mut msgs,
+        );
     }
     let count = |f: fn(&MavMessage) -> bool| msgs.iter().filter(|m| f(m)).count();
     assert_eq!(count(|m| matches!(m, MavMessage::HEARTBEAT(_))), 1);
@@ -140,7 +150,12 @@ fn streams_follow_their_rates_over_a_second_of_cycles() {
         ..VehicleConfig::default()
     });
     let mut msgs = Vec::new();
-    link.telemetry_messages(0.0, &record(0.0, "IDLE", vec![]), &mut msgs);
+    link.telemetry_messages(
+        0.0,
+        GliderMode::Idle,
+        &record(0.0, GliderMode::Idle, vec![]),
+        &mut msgs,
+    );
     assert!(!msgs.iter().any(|m| matches!(m, MavMessage::ATTITUDE(_))));
 }
 
@@ -156,7 +171,12 @@ fn aborts_and_mission_events_become_statustext() {
         Event::Abort(AbortReason::Overdepth { depth_m: 61.0 }),
     ];
     let mut out = Vec::new();
-    link.telemetry(3.0, &record(3.0, "ABORT", events), &mut out);
+    link.telemetry(
+        3.0,
+        GliderMode::Abort,
+        &record(3.0, GliderMode::Abort, events),
+        &mut out,
+    );
     let mut inbox = Inbox::default();
     for d in &out {
         ground.receive(3.0, d, &mut inbox);
@@ -180,7 +200,12 @@ fn device_faults_every_cycle_are_reported_once_per_five_seconds() {
     for k in 0..500 {
         let t = k as f64 * 0.02; // 10 s at 50 Hz
         let ev = vec![Event::DeviceFault("pressure".into())];
-        link.telemetry_messages(t, &record(t, "IDLE", ev), &mut msgs);
+        link.telemetry_messages(
+            t,
+            GliderMode::Idle,
+            &record(t, GliderMode::Idle, ev),
+            &mut msgs,
+        );
     }
     let texts = msgs
         .iter()
@@ -199,9 +224,9 @@ fn long_statustext_is_chunked_and_reassembled() {
     };
     let long = Event::Abort(reason.clone());
     let mut out = Vec::new();
-    let mut rec = record(1.0, "ABORT", vec![long]);
+    let mut rec = record(1.0, GliderMode::Abort, vec![long]);
     rec.events.push(Event::TareRefused { depth_m: 12.0 });
-    link.telemetry(1.0, &rec, &mut out);
+    link.telemetry(1.0, GliderMode::Abort, &rec, &mut out);
     let mut inbox = Inbox::default();
     for d in &out {
         ground.receive(1.0, d, &mut inbox);
@@ -221,13 +246,16 @@ fn long_statustext_is_chunked_and_reassembled() {
 #[test]
 fn a_chunk_boundary_inside_a_multibyte_character_loses_nothing() {
     // Regression: chunks were cut at character boundaries and the first short chunk ended the
-    // message, so text after a '±' near byte 50 was lost. Chunks are now 50 raw bytes and the
-    // ground side decodes after reassembly.
+    // message, so text after a '±' near byte 50 was lost. Chunks are now 50 raw bytes, the
+    // vehicle sends ASCII (`±` as `+/-`), and the ground side decodes after reassembly, so a
+    // vehicle that does send UTF-8 split inside a character is read whole too.
     for pad in 44..56 {
         let text = format!(
             "{}± then the rest of a long refusal reason, which must arrive whole",
             "x".repeat(pad)
         );
+        let ascii = sepiida_link::mapping::ascii_safe(&text).into_owned();
+        assert!(ascii.is_ascii() && ascii.contains("+/-"), "{ascii}");
         let chunks = sepiida_link::mapping::statustext(MavSeverity::MAV_SEVERITY_WARNING, &text, 7);
         let mut bytes = Vec::new();
         for (i, c) in chunks.iter().enumerate() {
@@ -243,13 +271,33 @@ fn a_chunk_boundary_inside_a_multibyte_character_loses_nothing() {
             );
             bytes.extend_from_slice(&raw[..len]);
         }
-        assert_eq!(String::from_utf8(bytes).unwrap(), text, "pad {pad}");
-        // And our ground side puts it back together.
+        assert_eq!(String::from_utf8(bytes).unwrap(), ascii, "pad {pad}");
+
+        // Our ground side puts UTF-8 chunks cut at raw 50-byte boundaries back together.
+        let mut utf8_chunks = Vec::new();
+        for (seq, piece) in text.as_bytes().chunks(50).enumerate() {
+            let mut data = [0u8; 50];
+            data[..piece.len()].copy_from_slice(piece);
+            utf8_chunks.push(MavMessage::STATUSTEXT(STATUSTEXT_DATA {
+                severity: MavSeverity::MAV_SEVERITY_WARNING,
+                text: sepiida_link::mavlink::types::CharArray::new(data),
+                id: 7,
+                chunk_seq: seq as u8,
+            }));
+        }
+        if text.len() % 50 == 0 {
+            utf8_chunks.push(MavMessage::STATUSTEXT(STATUSTEXT_DATA {
+                severity: MavSeverity::MAV_SEVERITY_WARNING,
+                text: sepiida_link::mapping::chars(""),
+                id: 7,
+                chunk_seq: (text.len() / 50) as u8,
+            }));
+        }
         let mut ground = GroundLink::new(GroundConfig::default());
-        // Frames as the vehicle (system 1, autopilot component) would send them.
+        // Frames as a vehicle (system 1, autopilot component) would send them.
         let mut vehicle = sepiida_link::Encoder::new(1, 1, None);
         let mut inbox = Inbox::default();
-        for c in &chunks {
+        for c in &utf8_chunks {
             let frame = vehicle.encode(c, None, 1.0);
             ground.receive(1.0, &frame, &mut inbox);
         }

@@ -17,6 +17,7 @@ use std::time::Duration;
 
 use anyhow::anyhow;
 use clap::{Args, Subcommand};
+use sepiida_link::mavlink::dialects::common::MavResult;
 use sepiida_link::{Command, GcsError, ParamGet, ParamList, ParamSet, Retry, StatusText};
 
 use crate::failure::Failure;
@@ -206,7 +207,10 @@ impl Fail {
     pub fn link(e: GcsError) -> Self {
         match e {
             GcsError::NoAnswer { .. } => Self::no_answer(e),
-            GcsError::Refused { .. } | GcsError::ParamRefused { .. } => Self::bad_input(e),
+            GcsError::Refused { .. }
+            | GcsError::CommandRefused { .. }
+            | GcsError::FtpRefused { .. }
+            | GcsError::ParamRefused { .. } => Self::bad_input(e),
             GcsError::Protocol(_) => Self::other(e),
         }
     }
@@ -357,7 +361,7 @@ fn param(ep: &Endpoints, p: ParamCommand) -> Result<(), Fail> {
                     current, reason, ..
                 }) => {
                     let kept = current.unwrap_or(before.value);
-                    let why = with_vehicle_texts(&reason, &texts, s.signing);
+                    let why = with_vehicle_texts(reason.as_deref(), kept, &texts, s.signing);
                     return Err(Fail::bad_input(anyhow!(
                         "{name} not set to {value}: {why}; it stays {kept}"
                     )));
@@ -372,17 +376,22 @@ fn param(ep: &Endpoints, p: ParamCommand) -> Result<(), Fail> {
 /// The vehicle's reason, with the STATUSTEXT errors that came with the refusal when the
 /// reason itself says nothing (an unsigned set is refused by a text that does not name the
 /// parameter).
-fn with_vehicle_texts(reason: &str, texts: &[StatusText], signing: bool) -> String {
+fn with_vehicle_texts(
+    reason: Option<&str>,
+    kept: f64,
+    texts: &[StatusText],
+    signing: bool,
+) -> String {
     let extra: Vec<&str> = texts
         .iter()
-        .filter(|t| show::is_error(t) && !reason.contains(&t.text))
+        .filter(|t| show::is_error(t) && reason.is_none_or(|r| !r.contains(&t.text)))
         .map(|t| t.text.as_str())
         .collect();
-    let mut why = reason.to_string();
+    let mut why = reason.map_or_else(|| format!("the vehicle kept {kept}"), str::to_string);
     if !extra.is_empty() {
         why = format!("{why} ({})", extra.join("; "));
     }
-    if !signing && !why.contains("signing") && reason.starts_with("the vehicle kept") {
+    if !signing && reason.is_none() && extra.is_empty() {
         why.push_str(" (if the vehicle was started with --key, pass the same --key)");
     }
     why
@@ -426,14 +435,16 @@ fn command(ep: &Endpoints, action: Action) -> Result<(), Fail> {
             }
             Ok(())
         }
-        Err(GcsError::Refused { what: w, reason })
-            if !s.signing && reason == "MAV_RESULT_DENIED" =>
-        {
+        Err(GcsError::CommandRefused {
+            what: w,
+            result: MavResult::MAV_RESULT_DENIED,
+            reason: None,
+        }) if !s.signing => {
             // The vehicle says why once every 5 s; a refusal without a reason from a
             // vehicle that answers is most often one that wants signed commands.
             Err(Fail::bad_input(anyhow!(
-                "{w} refused: {reason} (if the vehicle was started with --key, pass the same \
-                 --key)"
+                "{w} refused: MAV_RESULT_DENIED (if the vehicle was started with --key, pass \
+                 the same --key)"
             ))
             .context(format!("{what} on {}", s.vehicle)))
         }
@@ -460,13 +471,13 @@ mod tests {
             MavSeverity::MAV_SEVERITY_ERROR,
             "signing required: unsigned PARAM_SET refused",
         )];
-        let why = with_vehicle_texts("the vehicle kept 0.3", &texts, false);
+        let why = with_vehicle_texts(None, 0.3, &texts, false);
         assert!(why.contains("signing required"), "{why}");
     }
 
     #[test]
     fn refused_set_without_any_text_hints_at_the_key() {
-        let why = with_vehicle_texts("the vehicle kept 0.3", &[], false);
+        let why = with_vehicle_texts(None, 0.3, &[], false);
         assert!(why.contains("--key"), "{why}");
     }
 
@@ -474,7 +485,7 @@ mod tests {
     fn a_reason_is_not_repeated() {
         let r = "`PIT_KP` = 9 refused: allowed [0, 2]";
         let texts = [text(MavSeverity::MAV_SEVERITY_ERROR, r)];
-        assert_eq!(with_vehicle_texts(r, &texts, false), r);
+        assert_eq!(with_vehicle_texts(Some(r), 9.0, &texts, false), r);
     }
 
     #[test]
@@ -490,6 +501,12 @@ mod tests {
             reason: "y".into(),
         };
         assert_eq!(Fail::link(refused).code, 2);
+        let denied = GcsError::CommandRefused {
+            what: "x".into(),
+            result: MavResult::MAV_RESULT_DENIED,
+            reason: None,
+        };
+        assert_eq!(Fail::link(denied).code, 2);
         assert_eq!(Fail::link(GcsError::Protocol("z".into())).code, 1);
     }
 }

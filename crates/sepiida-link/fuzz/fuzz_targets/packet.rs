@@ -34,6 +34,9 @@ fuzz_target!(|data: &[u8]| {
         };
         let mut link = VehicleLink::new(config);
         link.receive(0.0, data, &mut fsw, &mut files, &mut out);
+        // Whatever streams the input started run too.
+        let mut streamed = Vec::new();
+        link.poll(1.0, &fsw, &mut files, &mut streamed);
     }
     let mut d = Decoder::default();
     let mut frames = Vec::new();

@@ -7,8 +7,8 @@ use sepiida_fsw::params::Registry;
 use sepiida_fsw::{CycleRecord, Event, FlightSoftware};
 use sepiida_link::mavlink::dialects::common::MavMessage;
 use sepiida_link::{
-    Exchange, GcsError, GroundConfig, GroundLink, Inbox, MemoryFiles, SignatureClock, SigningKey,
-    SigningSetup, VehicleConfig, VehicleLink,
+    Exchange, GcsError, GliderMode, GroundConfig, GroundLink, Inbox, MemoryFiles, SignatureClock,
+    SigningKey, SigningSetup, VehicleConfig, VehicleLink,
 };
 use sepiida_model::{PAPER_VEHICLE_TOML, Vehicle};
 
@@ -89,10 +89,13 @@ impl Bench {
         Self::with(v, g)
     }
 
-    /// A signed bench after the ground's first signed heartbeat: the vehicle (no RTC) has
-    /// learnt the ground's time, so the ground accepts the vehicle's signatures.
+    /// A signed bench after the ground's time sync (SYSTEM_TIME) and first signed
+    /// heartbeat: the vehicle (no RTC, its clock far behind) has learnt the ground's time,
+    /// so each accepts the other's signatures.
     pub fn signed_synced() -> Self {
         let mut b = Self::signed();
+        let sync = b.ground.time_sync_due(b.t).unwrap();
+        b.send(&sync);
         let hb = b.ground.heartbeat_due(b.t).unwrap();
         b.send(&hb);
         b
@@ -111,9 +114,11 @@ impl Bench {
         }
     }
 
-    /// Bytes to the vehicle, its replies back to the ground (through the drop rule).
+    /// Bytes to the vehicle, its replies back to the ground (through the drop rule), and
+    /// what its streams have due.
     pub fn deliver(&mut self, datagram: &[u8]) {
         if (self.drop)(Dir::ToVehicle, datagram) {
+            self.pump();
             return;
         }
         let mut replies = Vec::new();
@@ -125,17 +130,32 @@ impl Bench {
             &mut replies,
         );
         for r in replies {
-            if (self.drop)(Dir::ToGround, &r) {
-                continue;
-            }
-            let before = self.inbox.frames.len();
-            self.ground.receive(self.t, &r, &mut self.inbox);
-            self.seen.extend(
-                self.inbox.frames[before..]
-                    .iter()
-                    .map(|f| f.message.clone()),
-            );
+            self.pass_to_ground(&r);
         }
+        self.pump();
+    }
+
+    /// What the vehicle's streams have due now, to the ground.
+    pub fn pump(&mut self) {
+        let mut streamed = Vec::new();
+        self.link
+            .poll(self.t, &self.fsw, &mut self.files, &mut streamed);
+        for ((), r) in streamed {
+            self.pass_to_ground(&r);
+        }
+    }
+
+    fn pass_to_ground(&mut self, r: &[u8]) {
+        if (self.drop)(Dir::ToGround, r) {
+            return;
+        }
+        let before = self.inbox.frames.len();
+        self.ground.receive(self.t, r, &mut self.inbox);
+        self.seen.extend(
+            self.inbox.frames[before..]
+                .iter()
+                .map(|f| f.message.clone()),
+        );
     }
 
     /// Send one message from the ground and collect what comes back in `inbox`.
@@ -149,6 +169,10 @@ impl Bench {
         let mut out = Vec::new();
         for _ in 0..20_000 {
             out.clear();
+            // As `sepiida gcs` does: with a key, the ground's time every 10 s.
+            if let Some(sync) = self.ground.time_sync_due(self.t) {
+                self.send(&sync);
+            }
             if let Some(r) = ex.step(self.t, &self.inbox, &mut out) {
                 self.inbox.clear();
                 return r;
@@ -157,6 +181,7 @@ impl Bench {
             for m in &out {
                 self.send(m);
             }
+            self.pump();
             self.t += 0.05;
         }
         panic!("exchange did not finish");
@@ -164,10 +189,10 @@ impl Bench {
 }
 
 /// A cycle record with the given mode and some numbers, as the flight software makes them.
-pub fn record(t_s: f64, mode: &'static str, events: Vec<Event>) -> CycleRecord {
+pub fn record(t_s: f64, mode: GliderMode, events: Vec<Event>) -> CycleRecord {
     CycleRecord {
         t_s,
-        mode,
+        mode: mode.name(),
         step: Some(2),
         pitch: PitchEstimate {
             pitch_rad: -0.3,

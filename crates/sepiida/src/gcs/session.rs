@@ -159,6 +159,11 @@ impl Session {
         let mut got = false;
         loop {
             let now = self.now();
+            // With a key, our time first: a vehicle without a real-time clock that is behind
+            // takes it as a clock sync and then accepts the heartbeat right after it.
+            if let Some(sync) = self.ground.time_sync_due(now) {
+                self.send(now, &sync);
+            }
             if let Some(hb) = self.ground.heartbeat_due(now) {
                 self.send(now, &hb);
             }
@@ -208,6 +213,15 @@ impl Session {
     /// Drive `exchange` to its end. Borrowed, so that a failed download can still hand
     /// over what it received.
     pub fn run<E: Exchange>(&mut self, exchange: &mut E) -> Result<E::Output, GcsError> {
+        self.run_observed(exchange, &mut |_: &E| {})
+    }
+
+    /// [`Session::run`], calling `each` after every step (a download saves what it has).
+    pub fn run_observed<E: Exchange>(
+        &mut self,
+        exchange: &mut E,
+        each: &mut dyn FnMut(&E),
+    ) -> Result<E::Output, GcsError> {
         loop {
             let now = self.now();
             self.out.clear();
@@ -221,6 +235,7 @@ impl Session {
             if let Some(result) = done {
                 return result;
             }
+            each(exchange);
             self.pump(POLL, true);
         }
     }
@@ -264,7 +279,8 @@ impl Session {
         } else if self.signing {
             "; with --key, the vehicle must have the same key".to_string()
         } else {
-            String::new()
+            "; a vehicle started with --signed-only answers only signed frames: pass its --key"
+                .to_string()
         };
         Fail::no_answer(anyhow!(
             "no heartbeat from {} within {} s: is `sepiida fly` running and is --vehicle \

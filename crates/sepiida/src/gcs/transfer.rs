@@ -6,8 +6,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, anyhow};
 use sepiida_fsw::Mission;
 use sepiida_fsw::params::Registry;
-use sepiida_link::ftp::{LOG_DIR, MAX_DATA, MISSION_PATH};
-use sepiida_link::{FtpDownload, FtpList, FtpUpload, GcsError};
+use sepiida_link::ftp::{FtpError, LOG_DIR, MISSION_PATH, crc32};
+use sepiida_link::{FtpCrc, FtpDownload, FtpList, FtpUpload, GcsError};
 use sepiida_log::{LogEnd, read_log};
 
 use super::Fail;
@@ -61,9 +61,10 @@ pub fn mission_download(ep: &Endpoints, out: Option<&Path>) -> Result<(), Fail> 
     let bytes = s
         .run(&mut FtpDownload::new(s.target(), MISSION_PATH, s.retry))
         .map_err(|e| match e {
-            GcsError::Refused { reason, .. } if reason.contains("NotFound") => {
-                Fail::bad_input(anyhow!("the vehicle has no mission loaded ({reason})"))
-            }
+            GcsError::FtpRefused {
+                code: FtpError::FileNotFound,
+                ..
+            } => Fail::bad_input(anyhow!("the vehicle has no mission loaded ({e})")),
             e => Fail::link(e),
         })?;
     match out {
@@ -113,64 +114,76 @@ pub fn log_download(ep: &Endpoints, name: &str, out: Option<&Path>) -> Result<()
     let path = format!("{LOG_DIR}/{name}");
     let mut s = Session::open(ep)?;
 
-    // Resume: ask again for the last chunk we hold as well, and compare. A file at --out
-    // that is not the start of this log (another flight's, an edited one) shows up there,
-    // and is then downloaded whole rather than patched into something that reads as a log.
-    let overlap = have.len().min(MAX_DATA);
-    let held = have.len();
-    let mut resumed = held > 0;
-    let mut download =
-        FtpDownload::resume(s.target(), &path, have[..held - overlap].to_vec(), s.retry);
-    let mut result = s.run(&mut download);
-    if resumed && let Ok(bytes) = &result {
-        if bytes.len() < held {
-            // Shorter than what we held: FtpDownload already started over.
-            println!(
-                "{} is longer than {path}: downloaded it whole",
+    // Resume only from a local file the vehicle vouches for: the CRC-32 of its whole length
+    // against the vehicle's CRC of the same prefix of the log. Anything else (another
+    // flight's log, a copy with a byte changed anywhere, a file longer than the log) is
+    // downloaded whole rather than patched into something that reads as a log.
+    let mut keep = 0usize;
+    if !have.is_empty() {
+        let remote = s
+            .run(&mut FtpCrc::new(
+                s.target(),
+                &path,
+                have.len() as u64,
+                s.retry,
+            ))
+            .map_err(|e| match e {
+                GcsError::FtpRefused {
+                    code: FtpError::FileNotFound,
+                    ..
+                } => Fail::bad_input(anyhow!(
+                    "no log {name} on the vehicle ({e}); `gcs log list` shows them"
+                )),
+                e => Fail::link(e).context(format!("checking {} against {path}", out.display())),
+            })?;
+        match remote {
+            Some(crc) if crc == crc32(0, &have) => keep = have.len(),
+            Some(_) => println!(
+                "{} is not the start of {path} (CRC-32 differs): downloading it whole",
                 out.display()
-            );
-            resumed = false;
-        } else if bytes[held - overlap..held] != have[held - overlap..] {
-            println!(
-                "{} is not the start of {path}: downloading it whole",
+            ),
+            None => println!(
+                "{} is longer than {path}: downloading it whole",
                 out.display()
-            );
-            resumed = false;
-            download = FtpDownload::new(s.target(), &path, s.retry);
-            result = s.run(&mut download);
+            ),
         }
     }
+
+    // What arrives goes to the file as it arrives (appended after the verified prefix, synced
+    // every 256 KiB), so a `kill -9` of this command keeps what was received and the same
+    // command resumes from there.
+    let mut sink = Sink::open(&out, keep as u64).map_err(Fail::other)?;
+    let mut download = FtpDownload::resume(s.target(), &path, have[..keep].to_vec(), s.retry);
+    let result = s.run_observed(&mut download, &mut |d: &FtpDownload| {
+        sink.keep(d.received())
+    });
+    let saved = sink.finish(download.received());
     let bytes = match result {
         Ok(b) => b,
         Err(e) => {
-            // Keep what came, so that the same command resumes from there.
-            let got = download.received();
-            let kept = if got.len() > held {
-                match fs::write(&out, got) {
-                    Ok(()) => format!(
-                        "; {} bytes kept in {}: run the same command again to resume",
-                        got.len(),
-                        out.display()
-                    ),
-                    Err(w) => format!("; could not keep the partial download: {w}"),
-                }
-            } else {
-                String::new()
+            let kept = match saved {
+                Ok(n) if n > 0 => format!(
+                    "; {n} bytes kept in {}: run the same command again to resume",
+                    out.display()
+                ),
+                Ok(_) => String::new(),
+                Err(w) => format!("; could not keep the partial download: {w:#}"),
             };
             let e = match e {
-                GcsError::Refused { reason, .. } if reason.contains("NotFound") => Fail::bad_input(
-                    anyhow!("no log {name} on the vehicle ({reason}); `gcs log list` shows them"),
-                ),
+                GcsError::FtpRefused {
+                    code: FtpError::FileNotFound,
+                    ..
+                } => Fail::bad_input(anyhow!(
+                    "no log {name} on the vehicle ({e}); `gcs log list` shows them"
+                )),
                 e => Fail::link(e),
             };
             return Err(e.context(format!("download of {path}{kept}")));
         }
     };
-    fs::write(&out, &bytes)
-        .with_context(|| format!("cannot write {}", out.display()))
-        .map_err(Fail::other)?;
-    let how = if resumed {
-        format!(", resumed at byte {}", held - overlap)
+    saved.map_err(Fail::other)?;
+    let how = if keep > 0 {
+        format!(", resumed at byte {keep} (the {keep} bytes held matched the vehicle's CRC-32)")
     } else {
         String::new()
     };
@@ -183,6 +196,81 @@ pub fn log_download(ep: &Endpoints, name: &str, out: Option<&Path>) -> Result<()
     // has: the download itself worked.
     println!("{}", log_summary(&bytes));
     Ok(())
+}
+
+/// The local copy of a download: always a prefix of the remote file, written as bytes arrive.
+struct Sink {
+    file: fs::File,
+    path: PathBuf,
+    written: u64,
+    synced: u64,
+    error: Option<anyhow::Error>,
+}
+
+/// Sync the local copy after this many new bytes (a power cut loses at most that much).
+const SYNC_EVERY: u64 = 256 * 1024;
+
+impl Sink {
+    /// `path`, cut to its first `keep` bytes (the verified prefix).
+    fn open(path: &Path, keep: u64) -> anyhow::Result<Self> {
+        let file = fs::OpenOptions::new()
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .open(path)
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        file.set_len(keep)
+            .with_context(|| format!("cannot cut {} to {keep} bytes", path.display()))?;
+        Ok(Self {
+            file,
+            path: path.to_path_buf(),
+            written: keep,
+            synced: keep,
+            error: None,
+        })
+    }
+
+    /// The download holds `received` now: append what is new.
+    fn keep(&mut self, received: &[u8]) {
+        if self.error.is_some() {
+            return;
+        }
+        if let Err(e) = self.append(received, false) {
+            self.error = Some(e);
+        }
+    }
+
+    fn append(&mut self, received: &[u8], sync: bool) -> anyhow::Result<()> {
+        use std::io::{Seek, SeekFrom, Write};
+        let io = |e: std::io::Error| anyhow!("cannot write {}: {e}", self.path.display());
+        if (received.len() as u64) < self.written {
+            // The download started over (the vehicle's file became shorter than what we
+            // had): so does the copy.
+            self.file.set_len(0).map_err(io)?;
+            self.written = 0;
+            self.synced = 0;
+        }
+        let new = &received[self.written as usize..];
+        if !new.is_empty() {
+            self.file.seek(SeekFrom::Start(self.written)).map_err(io)?;
+            self.file.write_all(new).map_err(io)?;
+            self.written += new.len() as u64;
+        }
+        if sync || self.written - self.synced >= SYNC_EVERY {
+            self.file.sync_data().map_err(io)?;
+            self.synced = self.written;
+        }
+        Ok(())
+    }
+
+    /// Append the rest and sync; the bytes on disk.
+    fn finish(mut self, received: &[u8]) -> anyhow::Result<u64> {
+        if let Some(e) = self.error.take() {
+            return Err(e);
+        }
+        self.append(received, true)?;
+        Ok(self.written)
+    }
 }
 
 /// What `read_log` makes of the bytes: complete or truncated, and what is in it.

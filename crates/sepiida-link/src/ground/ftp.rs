@@ -1,0 +1,492 @@
+//! The MAVLink FTP exchanges: [`FtpList`], [`FtpDownload`] (resumable), [`FtpUpload`], and
+//! [`FtpCrc`], which checks the bytes a ground station already holds before it resumes.
+
+use super::exchange::{Attempts, Due, Exchange, GcsError, Retry};
+use super::{Inbox, Target};
+use crate::ftp::{DirEntry, FtpError, FtpPayload, MAX_DATA, opcode};
+use mavlink::dialects::common::*;
+
+/// One FTP request at a time: resent with the same sequence number until its answer.
+#[derive(Debug, Clone)]
+struct FtpChannel {
+    target: Target,
+    attempts: Attempts,
+    seq: u16,
+    request: Option<FtpPayload>,
+}
+
+/// The answer to the outstanding FTP request.
+enum FtpReply {
+    Ack(FtpPayload),
+    Nak(FtpError, String),
+}
+
+impl FtpChannel {
+    fn new(target: Target, retry: Retry) -> Self {
+        Self {
+            target,
+            attempts: Attempts::new(retry),
+            seq: 0,
+            request: None,
+        }
+    }
+
+    fn ask(&mut self, session: u8, op: u8, offset: u32, data: &[u8]) {
+        self.seq = self.seq.wrapping_add(2);
+        self.request = Some(FtpPayload::request(self.seq, session, op, offset, data));
+        self.attempts.progress();
+    }
+
+    /// A read of `size` bytes: the request's size field says how many, with no data.
+    fn ask_read(&mut self, session: u8, offset: u32, size: usize) {
+        self.ask(
+            session,
+            opcode::READ_FILE,
+            offset,
+            &vec![0u8; size.min(MAX_DATA)],
+        );
+    }
+
+    fn poll(
+        &mut self,
+        now_s: f64,
+        inbox: &Inbox,
+        out: &mut Vec<MavMessage>,
+    ) -> Result<Option<FtpReply>, GcsError> {
+        let Some(req) = &self.request else {
+            return Ok(None);
+        };
+        for f in &inbox.frames {
+            if let MavMessage::FILE_TRANSFER_PROTOCOL(m) = &f.message
+                && let Ok(p) = FtpPayload::decode(&m.payload)
+                && p.seq == req.seq.wrapping_add(1)
+                && p.req_opcode == req.opcode
+            {
+                self.request = None;
+                return Ok(Some(match p.opcode {
+                    opcode::ACK => FtpReply::Ack(p),
+                    _ => {
+                        let code = p
+                            .data
+                            .first()
+                            .and_then(|&c| FtpError::from_code(c))
+                            .unwrap_or(FtpError::Fail);
+                        let text =
+                            String::from_utf8_lossy(p.data.get(1..).unwrap_or(&[])).into_owned();
+                        FtpReply::Nak(code, text)
+                    }
+                }));
+            }
+        }
+        match self.attempts.due(now_s) {
+            Due::Wait => Ok(None),
+            Due::GiveUp => Err(self
+                .attempts
+                .no_answer(format!("FTP {}", op_name(req.opcode)))),
+            Due::Send => {
+                out.push(req.to_message(self.target.system, self.target.component));
+                Ok(None)
+            }
+        }
+    }
+}
+
+fn op_name(op: u8) -> &'static str {
+    match op {
+        opcode::LIST_DIRECTORY => "ListDirectory",
+        opcode::OPEN_FILE_RO => "OpenFileRO",
+        opcode::READ_FILE => "ReadFile",
+        opcode::CREATE_FILE => "CreateFile",
+        opcode::WRITE_FILE => "WriteFile",
+        opcode::TERMINATE_SESSION => "TerminateSession",
+        opcode::RESET_SESSIONS => "ResetSessions",
+        opcode::CALC_FILE_CRC32 => "CalcFileCRC32",
+        _ => "request",
+    }
+}
+
+fn nak_error(what: &str, code: FtpError, text: String) -> GcsError {
+    GcsError::FtpRefused {
+        what: what.to_string(),
+        code,
+        text,
+    }
+}
+
+/// FTP ListDirectory until EOF.
+#[derive(Debug, Clone)]
+pub struct FtpList {
+    ch: FtpChannel,
+    dir: String,
+    entries: Vec<DirEntry>,
+    started: bool,
+}
+
+impl FtpList {
+    /// List `dir` (e.g. `/logs`).
+    pub fn new(target: Target, dir: &str, retry: Retry) -> Self {
+        Self {
+            ch: FtpChannel::new(target, retry),
+            dir: dir.to_string(),
+            entries: Vec::new(),
+            started: false,
+        }
+    }
+}
+
+/// Entries seen in one listing before we stop believing it (bounded memory).
+const MAX_ENTRIES: usize = 10_000;
+
+impl Exchange for FtpList {
+    type Output = Vec<DirEntry>;
+
+    fn step(
+        &mut self,
+        now_s: f64,
+        inbox: &Inbox,
+        out: &mut Vec<MavMessage>,
+    ) -> Option<Result<Vec<DirEntry>, GcsError>> {
+        if !self.started {
+            self.started = true;
+            self.ch
+                .ask(0, opcode::LIST_DIRECTORY, 0, self.dir.as_bytes());
+        }
+        let reply = match self.ch.poll(now_s, inbox, out) {
+            Err(e) => return Some(Err(e)),
+            Ok(None) => return None,
+            Ok(Some(r)) => r,
+        };
+        match reply {
+            FtpReply::Nak(FtpError::Eof, _) => Some(Ok(std::mem::take(&mut self.entries))),
+            FtpReply::Nak(code, text) => {
+                Some(Err(nak_error(&format!("listing {}", self.dir), code, text)))
+            }
+            FtpReply::Ack(p) => {
+                let mut n = 0u32;
+                for item in p.data.split(|&b| b == 0).filter(|i| !i.is_empty()) {
+                    n += 1;
+                    let s = String::from_utf8_lossy(item);
+                    let (kind, rest) = s.split_at(1);
+                    match kind {
+                        "F" => {
+                            let (name, size) = rest.split_once('\t').unwrap_or((rest, "0"));
+                            self.entries.push(DirEntry {
+                                name: name.into(),
+                                size: size.trim().parse().unwrap_or(0),
+                                is_dir: false,
+                            });
+                        }
+                        "D" => self.entries.push(DirEntry {
+                            name: rest.into(),
+                            size: 0,
+                            is_dir: true,
+                        }),
+                        _ => {}
+                    }
+                }
+                if n == 0 || self.entries.len() > MAX_ENTRIES {
+                    return Some(Ok(std::mem::take(&mut self.entries)));
+                }
+                let next = p.offset.saturating_add(n);
+                self.ch
+                    .ask(0, opcode::LIST_DIRECTORY, next, self.dir.as_bytes());
+                self.ch.poll(now_s, &Inbox::default(), out).err().map(Err)
+            }
+        }
+    }
+}
+
+/// Download a file: OpenFileRO, ReadFile at each offset, TerminateSession. Start from the
+/// bytes already held to resume a download that lost its link.
+#[derive(Debug, Clone)]
+pub struct FtpDownload {
+    ch: FtpChannel,
+    path: String,
+    data: Vec<u8>,
+    size: Option<u64>,
+    session: u8,
+    state: DownloadState,
+    max_size: u64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum DownloadState {
+    Start,
+    Opening,
+    Reading,
+    Closing,
+}
+
+impl FtpDownload {
+    /// Download `path` from the start.
+    pub fn new(target: Target, path: &str, retry: Retry) -> Self {
+        Self::resume(target, path, Vec::new(), retry)
+    }
+
+    /// Continue a download of `path` that has `have` already.
+    pub fn resume(target: Target, path: &str, have: Vec<u8>, retry: Retry) -> Self {
+        Self {
+            ch: FtpChannel::new(target, retry),
+            path: path.to_string(),
+            data: have,
+            size: None,
+            session: 0,
+            state: DownloadState::Start,
+            max_size: 4 << 30,
+        }
+    }
+
+    /// Refuse files larger than `bytes` (default 4 GiB).
+    pub fn max_size(mut self, bytes: u64) -> Self {
+        self.max_size = bytes;
+        self
+    }
+
+    /// The bytes received so far: after a failure, resume with them.
+    pub fn received(&self) -> &[u8] {
+        &self.data
+    }
+
+    /// The file size the vehicle announced.
+    pub fn size(&self) -> Option<u64> {
+        self.size
+    }
+
+    fn read_next(&mut self) {
+        let off = self.data.len().min(u32::MAX as usize) as u32;
+        self.ch.ask_read(self.session, off, MAX_DATA);
+    }
+}
+
+impl Exchange for FtpDownload {
+    type Output = Vec<u8>;
+
+    fn step(
+        &mut self,
+        now_s: f64,
+        inbox: &Inbox,
+        out: &mut Vec<MavMessage>,
+    ) -> Option<Result<Vec<u8>, GcsError>> {
+        if self.state == DownloadState::Start {
+            self.state = DownloadState::Opening;
+            self.ch
+                .ask(0, opcode::OPEN_FILE_RO, 0, self.path.as_bytes());
+        }
+        let reply = match self.ch.poll(now_s, inbox, out) {
+            Err(e) => return Some(Err(e)),
+            Ok(None) => return None,
+            Ok(Some(r)) => r,
+        };
+        let what = format!("download of {}", self.path);
+        match (self.state, reply) {
+            (DownloadState::Opening, FtpReply::Ack(p)) => {
+                let size = p
+                    .data
+                    .get(..4)
+                    .map_or(0, |b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as u64);
+                if size > self.max_size {
+                    return Some(Err(GcsError::Refused {
+                        what,
+                        reason: format!("{size} bytes is more than the {} allowed", self.max_size),
+                    }));
+                }
+                if (self.data.len() as u64) > size {
+                    // The file is shorter than what we hold: not the same file any more.
+                    self.data.clear();
+                }
+                self.size = Some(size);
+                self.session = p.session;
+                self.state = DownloadState::Reading;
+                self.read_next();
+            }
+            (DownloadState::Reading, FtpReply::Ack(p)) => {
+                if p.offset as usize == self.data.len() {
+                    self.data.extend_from_slice(&p.data);
+                }
+                if p.data.is_empty() || self.data.len() as u64 >= self.size.unwrap_or(0) {
+                    self.state = DownloadState::Closing;
+                    self.ch.ask(self.session, opcode::TERMINATE_SESSION, 0, &[]);
+                } else {
+                    self.read_next();
+                }
+            }
+            (DownloadState::Reading, FtpReply::Nak(FtpError::Eof, _)) => {
+                self.state = DownloadState::Closing;
+                self.ch.ask(self.session, opcode::TERMINATE_SESSION, 0, &[]);
+            }
+            // A lost session (the vehicle restarted) or a lost close: what we have is what
+            // was asked for once the size is reached.
+            (DownloadState::Closing, _) => return Some(Ok(std::mem::take(&mut self.data))),
+            (_, FtpReply::Nak(code, text)) => return Some(Err(nak_error(&what, code, text))),
+            (_, FtpReply::Ack(_)) => {
+                return Some(Err(GcsError::Protocol(format!(
+                    "unexpected ACK during {what}"
+                ))));
+            }
+        }
+        self.ch.poll(now_s, &Inbox::default(), out).err().map(Err)
+    }
+}
+
+/// Upload a file: CreateFile, WriteFile chunks, TerminateSession (where the vehicle
+/// validates a mission and answers NAK with the reason if it refuses it).
+#[derive(Debug, Clone)]
+pub struct FtpUpload {
+    ch: FtpChannel,
+    path: String,
+    data: Vec<u8>,
+    sent: usize,
+    session: u8,
+    state: UploadState,
+    reason: Option<String>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum UploadState {
+    Start,
+    Creating,
+    Writing,
+    Closing,
+}
+
+impl FtpUpload {
+    /// Upload `data` to `path` (`/mission.toml`).
+    pub fn new(target: Target, path: &str, data: Vec<u8>, retry: Retry) -> Self {
+        Self {
+            ch: FtpChannel::new(target, retry),
+            path: path.to_string(),
+            data,
+            sent: 0,
+            session: 0,
+            state: UploadState::Start,
+            reason: None,
+        }
+    }
+
+    fn write_next(&mut self) {
+        let end = (self.sent + MAX_DATA).min(self.data.len());
+        let chunk = self.data[self.sent..end].to_vec();
+        self.ch
+            .ask(self.session, opcode::WRITE_FILE, self.sent as u32, &chunk);
+    }
+}
+
+impl Exchange for FtpUpload {
+    type Output = ();
+
+    fn step(
+        &mut self,
+        now_s: f64,
+        inbox: &Inbox,
+        out: &mut Vec<MavMessage>,
+    ) -> Option<Result<(), GcsError>> {
+        if let Some(t) = inbox.latest_text_at_least(MavSeverity::MAV_SEVERITY_ERROR) {
+            self.reason = Some(t.to_string());
+        }
+        if self.state == UploadState::Start {
+            self.state = UploadState::Creating;
+            self.ch.ask(0, opcode::CREATE_FILE, 0, self.path.as_bytes());
+        }
+        let reply = match self.ch.poll(now_s, inbox, out) {
+            Err(e) => return Some(Err(e)),
+            Ok(None) => return None,
+            Ok(Some(r)) => r,
+        };
+        let what = format!("upload of {}", self.path);
+        match (self.state, reply) {
+            (UploadState::Creating, FtpReply::Ack(p)) => {
+                self.session = p.session;
+                self.state = UploadState::Writing;
+                self.write_next();
+            }
+            (UploadState::Writing, FtpReply::Ack(_)) => {
+                self.sent = (self.sent + MAX_DATA).min(self.data.len());
+                if self.sent >= self.data.len() {
+                    self.state = UploadState::Closing;
+                    self.ch.ask(self.session, opcode::TERMINATE_SESSION, 0, &[]);
+                } else {
+                    self.write_next();
+                }
+            }
+            (UploadState::Closing, FtpReply::Ack(_)) => return Some(Ok(())),
+            (_, FtpReply::Nak(code, text)) => {
+                let text = if text.is_empty() {
+                    self.reason.clone().unwrap_or_default()
+                } else {
+                    text
+                };
+                return Some(Err(nak_error(&what, code, text)));
+            }
+            (_, FtpReply::Ack(_)) => {
+                return Some(Err(GcsError::Protocol(format!(
+                    "unexpected ACK during {what}"
+                ))));
+            }
+        }
+        self.ch.poll(now_s, &Inbox::default(), out).err().map(Err)
+    }
+}
+
+/// The vehicle's CRC-32 of a file, or of its first `len` bytes (CalcFileCRC32; see
+/// [`crate::ftp`] for the CRC and the length extension). `Ok(None)` when the file is shorter
+/// than `len`.
+#[derive(Debug, Clone)]
+pub struct FtpCrc {
+    ch: FtpChannel,
+    path: String,
+    len: u32,
+    started: bool,
+}
+
+/// The vehicle computes a CRC at 4 MiB/s or more; each try waits for this rate at least.
+const CRC_WAIT_BYTES_PER_S: f64 = 1024.0 * 1024.0;
+
+impl FtpCrc {
+    /// The CRC of the first `len` bytes of `path` (0: the whole file).
+    pub fn new(target: Target, path: &str, len: u64, retry: Retry) -> Self {
+        let len = len.min(u32::MAX as u64) as u32;
+        let retry = Retry {
+            timeout_s: retry.timeout_s + f64::from(len) / CRC_WAIT_BYTES_PER_S,
+            ..retry
+        };
+        Self {
+            ch: FtpChannel::new(target, retry),
+            path: path.to_string(),
+            len,
+            started: false,
+        }
+    }
+}
+
+impl Exchange for FtpCrc {
+    type Output = Option<u32>;
+
+    fn step(
+        &mut self,
+        now_s: f64,
+        inbox: &Inbox,
+        out: &mut Vec<MavMessage>,
+    ) -> Option<Result<Option<u32>, GcsError>> {
+        if !self.started {
+            self.started = true;
+            self.ch
+                .ask(0, opcode::CALC_FILE_CRC32, self.len, self.path.as_bytes());
+        }
+        match self.ch.poll(now_s, inbox, out) {
+            Err(e) => Some(Err(e)),
+            Ok(None) => None,
+            Ok(Some(FtpReply::Ack(p))) => match p.data.get(..4) {
+                Some(b) => Some(Ok(Some(u32::from_le_bytes([b[0], b[1], b[2], b[3]])))),
+                None => Some(Err(GcsError::Protocol(format!(
+                    "CalcFileCRC32 of {} answered with {} bytes",
+                    self.path,
+                    p.data.len()
+                )))),
+            },
+            Ok(Some(FtpReply::Nak(FtpError::Eof, _))) => Some(Ok(None)),
+            Ok(Some(FtpReply::Nak(code, text))) => {
+                Some(Err(nak_error(&format!("CRC of {}", self.path), code, text)))
+            }
+        }
+    }
+}

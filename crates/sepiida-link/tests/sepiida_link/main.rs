@@ -1,0 +1,61 @@
+//! The link's defences and stock-client protocols (issue 14): the work budget inside a
+//! datagram, replies to the requester only and streamed at a bounded rate, signing time
+//! rules (no replay after a restart, no lock-out by a clock far ahead), the signed-only
+//! option, the mission-item and LOG_* protocols, FTP bursts, CRCs and sessions, and the
+//! ground's CRC check before a resume.
+
+#[path = "../common/mod.rs"]
+mod common;
+
+mod amplification;
+mod budget;
+mod crc_resume;
+mod ftp_burst;
+mod future_clock;
+mod logs_protocol;
+mod missions;
+mod params_errors;
+mod replay_after_restart;
+mod signed_only;
+
+use sepiida_link::Decoder;
+use sepiida_link::mavlink::dialects::common::*;
+use sepiida_link::mavlink::{MavHeader, write_v2_msg};
+
+/// The messages in one datagram (framing and CRC checked; a signature, if any, is not).
+pub fn decode(bytes: &[u8]) -> Vec<MavMessage> {
+    let mut frames = Vec::new();
+    Decoder::default().push_datagram(bytes, 0.0, None, &mut frames);
+    frames.into_iter().map(|f| f.message).collect()
+}
+
+/// `msg` as an unsigned MAVLink 2 frame from a ground station (255/190).
+pub fn unsigned(seq: u8, msg: &MavMessage) -> Vec<u8> {
+    let mut buf = Vec::new();
+    write_v2_msg(
+        &mut buf,
+        MavHeader {
+            system_id: 255,
+            component_id: 190,
+            sequence: seq,
+        },
+        msg,
+    )
+    .expect("a frame encodes into a Vec");
+    buf
+}
+
+/// PARAM_REQUEST_LIST for the vehicle.
+pub fn param_list() -> MavMessage {
+    MavMessage::PARAM_REQUEST_LIST(PARAM_REQUEST_LIST_DATA {
+        target_system: 1,
+        target_component: 1,
+    })
+}
+
+/// How many of `msgs` are PARAM_VALUE.
+pub fn param_values<'a>(msgs: impl IntoIterator<Item = &'a MavMessage>) -> usize {
+    msgs.into_iter()
+        .filter(|m| matches!(m, MavMessage::PARAM_VALUE(_)))
+        .count()
+}
