@@ -1,5 +1,6 @@
 //! Added mass: slender-body strip theory for the cross-flow terms and Lamb's prolate-spheroid
-//! factors for the axial term (Prestero 2001 §3.3; Blevins 1979; Lamb, *Hydrodynamics* §373).
+//! factors for the axial term (Prestero 2001 §3.3; Blevins 1979; Lamb, *Hydrodynamics* §373),
+//! with the lifting surfaces' finned sections over their chords.
 //!
 //! Signs follow SNAME with the origin at the centre of buoyancy, x forward: a pitch rate q
 //! (nose up) gives a strip at x the heave velocity w − x q, a yaw rate r the sway v + x r.
@@ -10,6 +11,7 @@
 use std::f64::consts::PI;
 
 use crate::geometry::Body;
+use crate::lifting_surface::LiftingSurface;
 use crate::quad::gauss;
 
 /// Lamb's added-mass factors of a prolate spheroid, from the eccentricity of its meridian.
@@ -61,58 +63,41 @@ pub fn axial_added_mass(length_m: f64, diameter_m: f64, rho: f64) -> f64 {
     -k.axial * rho * volume
 }
 
-/// Which planes a pair of fins (or wings) acts in.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum FinPlane {
-    /// Wings in the x–y plane: they add to heave and pitch (Z_ẇ, M_q̇) and lift.
-    Horizontal,
-    /// A rudder pair in the x–z plane: adds to sway and yaw (Y_v̇, N_ṙ).
-    Vertical,
-    /// Four fins in a cross: both planes.
-    Cruciform,
-}
-
-/// A pair of rectangular fins on the hull (or a cruciform set of four).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FinSet {
-    /// Leading edge of the fin root, aft of the nose tip (m).
-    pub leading_edge_m: f64,
-    /// Chord (m).
-    pub chord_m: f64,
-    /// a_fin: distance from the hull axis to the fin tip (m).
-    pub tip_radius_m: f64,
-    /// The planes the fins lie in.
-    pub plane: FinPlane,
-}
-
-impl FinSet {
-    fn in_heave(&self) -> bool {
-        matches!(self.plane, FinPlane::Horizontal | FinPlane::Cruciform)
-    }
-
-    fn in_sway(&self) -> bool {
-        matches!(self.plane, FinPlane::Vertical | FinPlane::Cruciform)
-    }
-}
-
 /// 2-D added mass per unit length of a circle of radius r carrying two fins whose tips are
-/// a from the centre, moving broadside to the fins (Blevins; Prestero eq. 3.20):
-/// ρπ(a² − r² + r⁴/a²). At a = r it is the bare circle's ρπr².
+/// a from the centre, moving broadside to the fins (Blevins, *Formulas for Natural Frequency
+/// and Mode Shape*, 1979, its table of 2-D added masses; Prestero 2001 eq. 3.20): ρπ(a² − r² + r⁴/a²). At a = r
+/// it is the bare circle's ρπr², as r → 0 the flat plate's ρπa².
 pub fn finned_section_added_mass(rho: f64, r: f64, a: f64) -> f64 {
     let a = a.max(r);
     rho * PI * (a * a - r * r + r.powi(4) / (a * a))
 }
 
-/// The added-mass derivatives of a finned hull about its centre of buoyancy.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// What a pair of panels adds to the 2-D added mass of the hull section at a station where
+/// it spans [y0, y1] from the hull surface of radius r, moving broadside to the panels.
+/// Panels on the hull (y0 = 0) make the finned section of [`finned_section_added_mass`] with
+/// a = r + y1; a strip that does not reach the hull (behind a swept root) is taken as two
+/// plates of width y1 − y0 each, ρπ((y1 − y0)/2)² apiece, their interaction with the hull
+/// neglected.
+pub fn surface_section_increment(rho: f64, r: f64, (y0, y1): (f64, f64)) -> f64 {
+    if y0 <= 1e-12 {
+        finned_section_added_mass(rho, r, r + y1) - rho * PI * r * r
+    } else {
+        0.5 * rho * PI * (y1 - y0).powi(2)
+    }
+}
+
+/// The added-mass derivatives of a hull (or of one contribution to them) about its centre
+/// of buoyancy.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct AddedMass {
-    /// X_u̇ (kg), from Lamb's k1 on the spheroid of the hull's length and diameter.
+    /// X_u̇ (kg), from Lamb's k1 on the spheroid of the hull's length and diameter; the
+    /// panels' axial added mass is neglected (edge-on, thin).
     pub x_udot: f64,
     /// Y_v̇ (kg).
     pub y_vdot: f64,
     /// Z_ẇ (kg).
     pub z_wdot: f64,
-    /// K_ṗ (kg·m²): fins only; a bare body of revolution has none.
+    /// K_ṗ (kg·m²): panels only; a bare body of revolution has none.
     pub k_pdot: f64,
     /// M_q̇ (kg·m²).
     pub m_qdot: f64,
@@ -124,60 +109,125 @@ pub struct AddedMass {
     pub n_vdot: f64,
 }
 
-/// Panels per fin and per body segment for the strip integrals.
+impl std::ops::Add for AddedMass {
+    type Output = AddedMass;
+    fn add(self, o: AddedMass) -> AddedMass {
+        AddedMass {
+            x_udot: self.x_udot + o.x_udot,
+            y_vdot: self.y_vdot + o.y_vdot,
+            z_wdot: self.z_wdot + o.z_wdot,
+            k_pdot: self.k_pdot + o.k_pdot,
+            m_qdot: self.m_qdot + o.m_qdot,
+            n_rdot: self.n_rdot + o.n_rdot,
+            m_wdot: self.m_wdot + o.m_wdot,
+            n_vdot: self.n_vdot + o.n_vdot,
+        }
+    }
+}
+
+/// Panels per body segment and per surface for the strip integrals.
 const PANELS: usize = 400;
 
+/// The added mass of a hull and of each of its lifting surfaces, and their sum.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AddedMassBreakdown {
+    /// The bare hull.
+    pub hull: AddedMass,
+    /// What each surface adds, in the order given.
+    pub surfaces: Vec<AddedMass>,
+    /// Hull plus surfaces.
+    pub total: AddedMass,
+}
+
 impl AddedMass {
-    /// Strip theory on `body` with `fins`, moments about the point `cb_from_nose_m` aft of the
-    /// nose tip (the centre of buoyancy in the model), water density `rho`.
-    pub fn strip_theory(body: &Body, fins: &[FinSet], cb_from_nose_m: f64, rho: f64) -> Self {
-        // x forward of CB for a station at distance s aft of the nose.
-        let fwd = |s: f64| cb_from_nose_m - s;
-        // The bare hull: m(x) = ρπr² in both planes.
-        let bare = |k: i32| rho * PI * body.integrate(2, |s| fwd(s).powi(k));
-        // Fins replace the circle's ρπr² by the finned section over their chord.
-        let fin_extra = |k: i32, heave: bool| -> f64 {
-            fins.iter()
-                .filter(|f| if heave { f.in_heave() } else { f.in_sway() })
-                .map(|f| {
-                    gauss(
-                        |s| {
-                            let r = body.radius(s);
-                            (finned_section_added_mass(rho, r, f.tip_radius_m) - rho * PI * r * r)
-                                * fwd(s).powi(k)
-                        },
-                        f.leading_edge_m,
-                        f.leading_edge_m + f.chord_m,
-                        PANELS,
-                    )
-                })
-                .sum()
-        };
-        let heave = |k: i32| bare(k) + fin_extra(k, true);
-        let sway = |k: i32| bare(k) + fin_extra(k, false);
-        let props_len = body.length();
-        let diameter = 2.0 * body.max_radius();
-        // Roll: a flat plate of half-span a has (π/8)ρa⁴ per unit length (Newman, hub
-        // neglected); a cruciform set (2/π)ρa⁴ (Blevins, as Prestero uses for REMUS).
-        let k_pdot = -fins
+    /// Strip theory on `body` with `surfaces`, moments about the point `cb_from_nose_m` aft
+    /// of the nose tip (the centre of buoyancy in the model), water density `rho`.
+    pub fn strip_theory(
+        body: &Body,
+        surfaces: &[LiftingSurface],
+        cb_from_nose_m: f64,
+        rho: f64,
+    ) -> Self {
+        Self::breakdown(body, surfaces, cb_from_nose_m, rho).total
+    }
+
+    /// The bare hull's share and each surface's, and their sum.
+    pub fn breakdown(
+        body: &Body,
+        surfaces: &[LiftingSurface],
+        cb_from_nose_m: f64,
+        rho: f64,
+    ) -> AddedMassBreakdown {
+        let hull = Self::bare_hull(body, cb_from_nose_m, rho);
+        let surfaces: Vec<AddedMass> = surfaces
             .iter()
-            .map(|f| {
-                let per_length = match f.plane {
-                    FinPlane::Cruciform => 2.0 / PI,
-                    _ => PI / 8.0,
-                };
-                per_length * rho * f.tip_radius_m.powi(4) * f.chord_m
-            })
-            .sum::<f64>();
+            .map(|s| Self::surface_increment(body, s, cb_from_nose_m, rho))
+            .collect();
+        let total = surfaces.iter().fold(hull, |acc, s| acc + *s);
+        AddedMassBreakdown {
+            hull,
+            surfaces,
+            total,
+        }
+    }
+
+    /// The bare hull: m(x) = ρπr² in both planes, X_u̇ from Lamb's k1.
+    pub fn bare_hull(body: &Body, cb_from_nose_m: f64, rho: f64) -> Self {
+        let fwd = |s: f64| cb_from_nose_m - s;
+        let m = |k: i32| rho * PI * body.integrate(2, |s| fwd(s).powi(k));
         Self {
-            x_udot: axial_added_mass(props_len, diameter, rho),
-            y_vdot: -sway(0),
-            z_wdot: -heave(0),
-            k_pdot,
-            m_qdot: -heave(2),
-            n_rdot: -sway(2),
-            m_wdot: heave(1),
-            n_vdot: -sway(1),
+            x_udot: axial_added_mass(body.length(), 2.0 * body.max_radius(), rho),
+            y_vdot: -m(0),
+            z_wdot: -m(0),
+            k_pdot: 0.0,
+            m_qdot: -m(2),
+            n_rdot: -m(2),
+            m_wdot: m(1),
+            n_vdot: -m(1),
+        }
+    }
+
+    /// What one pair of panels adds: the finned section replaces the circle over the
+    /// panels' axial extent, weighted cos²φ in heave and sin²φ in sway
+    /// ([`Orientation`](crate::Orientation)). Roll: a flat plate of half-span a (hub
+    /// neglected) has (π/8)ρa⁴ per unit length (Newman, *Marine Hydrodynamics*, 1977), with a the tip's distance from the axis at each station.
+    pub fn surface_increment(
+        body: &Body,
+        surface: &LiftingSurface,
+        cb_from_nose_m: f64,
+        rho: f64,
+    ) -> Self {
+        let (x0, x1) = surface.axial_extent_m();
+        let fwd = |s: f64| cb_from_nose_m - s;
+        let section = |s: f64| {
+            surface.strip_at(s).map_or(0.0, |strip| {
+                surface_section_increment(rho, body.radius(s), strip)
+            })
+        };
+        let m = |k: i32| gauss(|s| section(s) * fwd(s).powi(k), x0, x1, PANELS);
+        let roll = gauss(
+            |s| {
+                surface.strip_at(s).map_or(0.0, |(_, y1)| {
+                    PI / 8.0 * rho * (body.radius(s) + y1).powi(4)
+                })
+            },
+            x0,
+            x1,
+            PANELS,
+        );
+        let (heave, sway) = (
+            surface.orientation.heave_share(),
+            surface.orientation.sway_share(),
+        );
+        Self {
+            x_udot: 0.0,
+            y_vdot: -sway * m(0),
+            z_wdot: -heave * m(0),
+            k_pdot: -roll,
+            m_qdot: -heave * m(2),
+            n_rdot: -sway * m(2),
+            m_wdot: heave * m(1),
+            n_vdot: -sway * m(1),
         }
     }
 }
@@ -186,6 +236,7 @@ impl AddedMass {
 mod tests {
     use super::*;
     use crate::geometry::{BodyProperties, MyringHull, Segment};
+    use crate::lifting_surface::Orientation;
 
     #[test]
     fn lamb_factors_match_lambs_table() {
@@ -238,25 +289,90 @@ mod tests {
         assert!((finned_section_added_mass(rho, 1e-9, 0.3) - rho * PI * 0.09).abs() < 1e-9);
     }
 
+    fn rectangle(le: f64, chord: f64, span: f64, orientation: Orientation) -> LiftingSurface {
+        LiftingSurface {
+            name: "fins".into(),
+            root_chord_m: chord,
+            tip_chord_m: chord,
+            span_m: span,
+            leading_edge_sweep_rad: 0.0,
+            root_leading_edge_m: le,
+            orientation,
+            thickness_ratio: 0.12,
+        }
+    }
+
     #[test]
     fn horizontal_wings_add_to_heave_not_sway() {
         let body = MyringHull::paper().body();
-        let wings = [FinSet {
-            leading_edge_m: 0.4,
-            chord_m: 0.1,
-            tip_radius_m: 0.3,
-            plane: FinPlane::Horizontal,
-        }];
+        let r: f64 = 0.08414;
+        // On the cylinder, tips at a = 0.3 m from the axis.
+        let wings = [rectangle(0.4, 0.1, 0.3 - r, Orientation::Horizontal)];
         let bare = AddedMass::strip_theory(&body, &[], 0.5, 1000.0);
         let a = AddedMass::strip_theory(&body, &wings, 0.5, 1000.0);
         assert_eq!(a.y_vdot, bare.y_vdot);
-        let r: f64 = 0.08414;
         let extra = 1000.0 * PI * (0.09 - 2.0 * r * r + r.powi(4) / 0.09) * 0.1;
         assert!(
             (bare.z_wdot - a.z_wdot - extra).abs() < 1e-9 * extra,
             "{a:?}"
         );
-        assert!(a.k_pdot < 0.0);
+        // The chord's middle, x = 0.45 m, lies 0.05 m forward of the moment centre at 0.5 m:
+        // M_ẇ gains extra·0.05, M_q̇ extra·(0.05² + 0.1²/12).
+        assert!((a.m_wdot - bare.m_wdot - extra * 0.05).abs() < 1e-9 * extra);
+        let dm = extra * (0.05f64.powi(2) + 0.01 / 12.0);
+        assert!((bare.m_qdot - a.m_qdot - dm).abs() < 1e-9 * dm);
+        // Roll: (π/8)ρa⁴ per unit chord.
+        assert!((a.k_pdot + PI / 8.0 * 1000.0 * 0.3f64.powi(4) * 0.1).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_rolled_pair_splits_between_the_planes() {
+        let body = MyringHull::paper().body();
+        let flat = AddedMass::surface_increment(
+            &body,
+            &rectangle(0.4, 0.1, 0.2, Orientation::Horizontal),
+            0.5,
+            1000.0,
+        );
+        let vertical = AddedMass::surface_increment(
+            &body,
+            &rectangle(0.4, 0.1, 0.2, Orientation::Vertical),
+            0.5,
+            1000.0,
+        );
+        assert_eq!((vertical.z_wdot, vertical.y_vdot), (0.0, flat.z_wdot));
+        assert_eq!(vertical.n_rdot, flat.m_qdot);
+        // N_v̇ = −∫x m_y: the sway first moment has the opposite sign to M_ẇ.
+        assert_eq!(vertical.n_vdot, -flat.m_wdot);
+        let rolled = AddedMass::surface_increment(
+            &body,
+            &rectangle(0.4, 0.1, 0.2, Orientation::Roll(60f64.to_radians())),
+            0.5,
+            1000.0,
+        );
+        assert!((rolled.z_wdot / flat.z_wdot - 0.25).abs() < 1e-12);
+        assert!((rolled.y_vdot / flat.z_wdot - 0.75).abs() < 1e-12);
+    }
+
+    #[test]
+    fn breakdown_adds_up() {
+        let body = MyringHull::paper().body();
+        let s = [
+            rectangle(0.3, 0.15, 0.2, Orientation::Horizontal),
+            rectangle(0.9, 0.08, 0.1, Orientation::Vertical),
+        ];
+        let b = AddedMass::breakdown(&body, &s, 0.5, 1000.0);
+        let sum = b.hull + b.surfaces[0] + b.surfaces[1];
+        assert_eq!(sum, b.total);
+        assert_eq!(b.surfaces[0].x_udot, 0.0);
+    }
+
+    #[test]
+    fn a_detached_strip_is_two_free_plates() {
+        let inc = surface_section_increment(1000.0, 0.08, (0.05, 0.15));
+        assert!((inc - 0.5 * 1000.0 * PI * 0.01).abs() < 1e-12);
+        // Attached: the finned section's increment, zero for a zero-span fin.
+        assert!(surface_section_increment(1000.0, 0.08, (0.0, 0.0)).abs() < 1e-12);
     }
 
     #[test]

@@ -147,7 +147,7 @@ impl Segment {
 }
 
 /// The two coefficients of the Myring tail cubic, r = d/2 − k2 s² + k3 s³.
-fn tail_coefficients(d: f64, c: f64, theta: f64) -> (f64, f64) {
+pub(crate) fn tail_coefficients(d: f64, c: f64, theta: f64) -> (f64, f64) {
     let t = theta.tan();
     (1.5 * d / (c * c) - t / c, d / c.powi(3) - t / (c * c))
 }

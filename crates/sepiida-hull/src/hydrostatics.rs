@@ -1,5 +1,5 @@
 //! Hydrostatics: the hull's displaced mass against the vehicle's mass, and the bladder volume
-//! that makes the vehicle neutral (model spec §2: m0 = m_total − ρ(V_hull + V_b)).
+//! that makes the vehicle neutral (docs/model.md §2: m0 = m_total − ρ(V_hull + V_b)).
 
 /// The buoyancy balance of a vehicle on a hull.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -41,7 +41,7 @@ impl BuoyancyBalance {
     }
 
     /// Mass to add (positive) or remove (negative) so that neutral falls at half the bladder,
-    /// the model spec's default trim (kg).
+    /// the default trim of docs/model.md §4 (kg).
     pub fn ballast_for_half_bladder_kg(&self, rho: f64) -> f64 {
         rho * (0.5 * self.bladder_capacity_m3 - self.neutral_bladder_m3)
     }

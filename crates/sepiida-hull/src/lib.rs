@@ -9,12 +9,20 @@
 //! - [`geometry`]: the Myring profile ([`MyringHull`]) and any axisymmetric [`Body`]:
 //!   volume, centre of buoyancy, wetted, frontal and plan areas, profile samples.
 //! - [`hydrostatics`]: displaced mass against the vehicle's, the neutral bladder volume.
-//! - [`added_mass`]: strip theory (Z_ẇ, Y_v̇, M_q̇, N_ṙ, M_ẇ, N_v̇, K_ṗ from fins) and Lamb's
-//!   prolate-spheroid factors for X_u̇.
-//! - [`drag_lift`]: skin friction, form factor, cross-flow drag, body and fin lift, mapped
-//!   onto K_D0, K_D, K_L0, K_α, K_M0, K_M, K_q.
+//! - [`lifting_surface`]: pairs of fins or wings: planform, lift slope of low-aspect-ratio
+//!   panels, interference with the body.
+//! - [`added_mass`]: strip theory (Z_ẇ, Y_v̇, M_q̇, N_ṙ, M_ẇ, N_v̇, K_ṗ from the panels) and
+//!   Lamb's prolate-spheroid factors for X_u̇, hull and each pair apart.
+//! - [`drag_lift`]: skin friction, form factor, cross-flow drag, body and panel lift, mapped
+//!   onto K_D0, K_D, K_L0, K_α, K_M0, K_M, K_q, contribution by contribution.
 //! - [`fit`]: least squares of those coefficients to a CSV sweep, with standard errors.
-//! - [`pressure_hull`]: thin-wall and Lamé stresses, long/short tube buckling, safety factors.
+//! - [`pressure_hull`]: thin-wall and Lamé stresses, long/short tube buckling, collapse with
+//!   out-of-roundness (DNV-ST-F101), safety factors.
+//! - [`end_cap`]: hemispherical heads and flat circular plates under external pressure.
+//! - [`tail_shell`]: the Myring tail as a pressure-bearing shell of revolution.
+//! - [`depth_rating`]: every failure mode side by side, the depth rating and the mode that
+//!   governs.
+//! - [`vehicle_sections`]: the vehicle file's `[[lifting_surface]]` and `[pressure_hull]`.
 //! - [`vehicle_edit`]: write results into a vehicle file's text, keeping its comments.
 //! - [`paper`]: the paper's Tables II and III, for comparison.
 //!
@@ -41,21 +49,30 @@
 #![warn(missing_docs)]
 
 pub mod added_mass;
+pub mod depth_rating;
 pub mod drag_lift;
+pub mod end_cap;
 pub mod fit;
 pub mod geometry;
 pub mod hydrostatics;
+pub mod lifting_surface;
 pub mod paper;
 pub mod pressure_hull;
 mod quad;
+pub mod tail_shell;
 pub mod vehicle_edit;
+pub mod vehicle_sections;
 
-pub use added_mass::{AddedMass, FinPlane, FinSet, LambFactors};
+pub use added_mass::{AddedMass, AddedMassBreakdown, LambFactors};
+pub use depth_rating::{AftClosure, DepthRating, Mode, ModeLimit, Part, PressureHull};
 pub use drag_lift::{DragLiftEstimate, EstimateSettings};
+pub use end_cap::{EdgeSupport, EndCap};
 pub use fit::{CoefficientFit, Estimate, FitError, Sweep};
 pub use geometry::{Body, BodyProperties, MyringHull, Segment};
 pub use hydrostatics::BuoyancyBalance;
-pub use pressure_hull::{Material, Tube, TubeCheck};
+pub use lifting_surface::{LiftingSurface, Orientation};
+pub use pressure_hull::{Collapse, CollapseInputs, Material, Tube, TubeCheck};
+pub use tail_shell::TailShell;
 
 use thiserror::Error;
 

@@ -1,6 +1,6 @@
 //! The paper's published numbers (Garcia Rangel et al., Robotica 39(5), 2021), for the
-//! side-by-side report. Values as printed; see `shared/docs/model-spec.md` §6 for where the
-//! print is inconsistent.
+//! side-by-side report. Values as printed; docs/model.md §6 says where the print is
+//! inconsistent.
 
 /// One published value.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -15,8 +15,20 @@
 //!   the critical length, where a shorter tube cannot be weaker: for l < l_c we take the
 //!   larger of the two.
 //!
-//! Elastic buckling of a perfect tube; real tubes with out-of-roundness collapse lower, so
-//! a buckling safety factor near 1 means the hull is not rated for that depth.
+//! Elastic buckling of a perfect tube; real tubes with out-of-roundness collapse lower:
+//!
+//! - Collapse with ovality, DNVGL-ST-F101 (2017) §5.4.4.2 ("system collapse", the same
+//!   equation as DNV-OS-F101 (2010) Sec. 5 D401), D the outside diameter, t the wall:
+//!   (p_c − p_el)(p_c² − p_p²) = p_c p_el p_p f0 D/t, with the elastic collapse pressure
+//!   p_el = 2E(t/D)³/(1 − ν²), the plastic p_p = f_y α_fab 2t/D, the ovality
+//!   f0 = (D_max − D_min)/D (the standard takes f0 ≥ 0.005) and the fabrication factor α_fab
+//!   (1.00 seamless, 0.93 UO/TRB/ERW, 0.85 UOE pipe). The root in (0, min(p_el, p_p)] is
+//!   the collapse pressure; with f0 = 0 it is min(p_el, p_p).
+//! - The standard's p_el is that of an infinitely long pipe. A pressure hull is a short tube
+//!   held round by its end caps: [`Tube::collapse`] also gives the collapse pressure with
+//!   p_el raised by the ratio of Roark's buckling pressure at the unsupported length to the
+//!   long-tube one (1 for a long tube, where it is the standard's value unchanged). That
+//!   length correction is our extension, documented in docs/hull.md §6.
 
 use crate::HullError;
 
@@ -41,6 +53,14 @@ impl Material {
             yield_pa: 276e6,
             youngs_pa: 68.9e9,
             poisson: 0.33,
+        }
+    }
+
+    /// A built-in material by name (case ignored): `al6061-t6` (or `6061-t6`).
+    pub fn by_name(name: &str) -> Option<Self> {
+        match name.to_ascii_lowercase().as_str() {
+            "al6061-t6" | "6061-t6" => Some(Self::aluminium_6061_t6()),
+            _ => None,
         }
     }
 
@@ -181,6 +201,29 @@ impl Tube {
         }
     }
 
+    /// D/t with D the outside diameter.
+    pub fn d_over_t(&self) -> f64 {
+        2.0 * self.outer_radius_m / self.wall_m
+    }
+
+    /// Collapse with out-of-roundness: DNV-ST-F101 as written (long pipe) and with the
+    /// unsupported length's elastic pressure (see the module notes).
+    pub fn collapse(&self, m: &Material, inputs: &CollapseInputs) -> Collapse {
+        let d = 2.0 * self.outer_radius_m;
+        let p_el = dnv_elastic_pressure(d, self.wall_m, m);
+        let p_p = dnv_plastic_pressure(d, self.wall_m, m.yield_pa, inputs.fabrication_factor);
+        let (p_buckle, _) = self.buckling_pressure(m);
+        let length_factor = p_buckle / self.long_tube_buckling(m);
+        let dt = self.d_over_t();
+        Collapse {
+            elastic_long_pa: p_el,
+            plastic_pa: p_p,
+            collapse_long_pa: dnv_collapse_pressure(p_el, p_p, inputs.ovality, dt),
+            length_factor,
+            collapse_pa: dnv_collapse_pressure(length_factor * p_el, p_p, inputs.ovality, dt),
+        }
+    }
+
     /// Safety factors and limit depths at `depth_m` in water of density `rho`.
     pub fn check(&self, m: &Material, depth_m: f64, rho: f64, g: f64) -> TubeCheck {
         let p = water_pressure(depth_m, rho, g);
@@ -211,6 +254,97 @@ impl Tube {
 /// p = ρ g h (Pa), gauge.
 pub fn water_pressure(depth_m: f64, rho: f64, g: f64) -> f64 {
     rho * g * depth_m
+}
+
+/// DNV-ST-F101's elastic collapse pressure of a long pipe, p_el = 2E(t/D)³/(1 − ν²), D the
+/// outside diameter (Pa).
+pub fn dnv_elastic_pressure(outside_diameter_m: f64, wall_m: f64, m: &Material) -> f64 {
+    2.0 * m.youngs_pa * (wall_m / outside_diameter_m).powi(3) / (1.0 - m.poisson * m.poisson)
+}
+
+/// DNV-ST-F101's plastic collapse pressure p_p = f_y α_fab 2t/D (Pa).
+pub fn dnv_plastic_pressure(
+    outside_diameter_m: f64,
+    wall_m: f64,
+    yield_pa: f64,
+    fabrication_factor: f64,
+) -> f64 {
+    yield_pa * fabrication_factor * 2.0 * wall_m / outside_diameter_m
+}
+
+/// The root of DNV-ST-F101's collapse equation (p − p_el)(p² − p_p²) = p p_el p_p f0 D/t in
+/// (0, min(p_el, p_p)] (Pa): the left side minus the right is p_el p_p² > 0 at 0 and
+/// −p_el p_p f0 (D/t) min(p_el, p_p) ≤ 0 at the upper end, and has no other root between,
+/// so bisection finds it to round-off.
+pub fn dnv_collapse_pressure(p_el: f64, p_p: f64, ovality: f64, d_over_t: f64) -> f64 {
+    let f = |p: f64| (p - p_el) * (p * p - p_p * p_p) - p * p_el * p_p * ovality * d_over_t;
+    let (mut lo, mut hi) = (0.0, p_el.min(p_p));
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if f(mid) > 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// The out-of-roundness inputs of the collapse check.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CollapseInputs {
+    /// f0 = (D_max − D_min)/D.
+    pub ovality: f64,
+    /// α_fab.
+    pub fabrication_factor: f64,
+}
+
+impl CollapseInputs {
+    /// f0 = 0.005 (the standard's lower bound) and α_fab = 1 (seamless or extruded tube):
+    /// the defaults of a vehicle file without them, choices stated as such.
+    pub fn default_choices() -> Self {
+        Self {
+            ovality: 0.005,
+            fabrication_factor: 1.0,
+        }
+    }
+
+    /// Check the ranges: 0 ≤ f0 ≤ 0.05, 0 < α_fab ≤ 1.
+    pub fn validate(&self) -> Result<(), HullError> {
+        if !(self.ovality.is_finite() && (0.0..=0.05).contains(&self.ovality)) {
+            return Err(HullError::OutOfRange {
+                field: "ovality",
+                value: self.ovality,
+                allowed: "[0, 0.05] ((D_max − D_min)/D)".into(),
+            });
+        }
+        if !(self.fabrication_factor.is_finite()
+            && self.fabrication_factor > 0.0
+            && self.fabrication_factor <= 1.0)
+        {
+            return Err(HullError::OutOfRange {
+                field: "fabrication_factor",
+                value: self.fabrication_factor,
+                allowed: "(0, 1] (α_fab: 1.00 seamless, 0.93 UO/TRB/ERW, 0.85 UOE)".into(),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// The collapse pressures of a tube with out-of-roundness.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Collapse {
+    /// DNV's p_el of a long pipe (Pa).
+    pub elastic_long_pa: f64,
+    /// DNV's p_p (Pa).
+    pub plastic_pa: f64,
+    /// The standard's collapse pressure, long pipe (Pa).
+    pub collapse_long_pa: f64,
+    /// Roark's buckling pressure at the unsupported length over the long-tube one (≥ 1).
+    pub length_factor: f64,
+    /// The collapse pressure with p_el × length_factor (Pa); the rated one.
+    pub collapse_pa: f64,
 }
 
 /// The results of [`Tube::check`].
@@ -328,6 +462,66 @@ mod tests {
             unsupported_length_m: 0.75,
         };
         assert!((tube.check(&m, 100.0, 1000.0, 9.81).safety_von_mises - 9.56).abs() < 1e-9);
+    }
+
+    #[test]
+    fn collapse_without_ovality_is_the_smaller_of_elastic_and_plastic() {
+        assert!((dnv_collapse_pressure(2.0e6, 5.0e6, 0.0, 50.0) - 2.0e6).abs() < 1e-3);
+        assert!((dnv_collapse_pressure(9.0e6, 5.0e6, 0.0, 20.0) - 5.0e6).abs() < 1e-3);
+        // Ovality lowers it, and more ovality lowers it more.
+        let a = dnv_collapse_pressure(2.0e6, 5.0e6, 0.005, 50.0);
+        let b = dnv_collapse_pressure(2.0e6, 5.0e6, 0.02, 50.0);
+        assert!(b < a && a < 2.0e6, "{a} {b}");
+        // It is a root of the standard's equation.
+        let f = (a - 2.0e6) * (a * a - 25.0e12) - a * 2.0e6 * 5.0e6 * 0.005 * 50.0;
+        assert!(f.abs() < 1e-6 * 2.0e6 * 25.0e12, "{f}");
+    }
+
+    #[test]
+    fn a_long_tube_collapses_as_the_standard_says_a_short_one_higher() {
+        let m = Material::aluminium_6061_t6();
+        let inputs = CollapseInputs::default_choices();
+        let long = Tube {
+            outer_radius_m: 0.08414,
+            wall_m: 0.00277,
+            unsupported_length_m: 10.0,
+        };
+        let c = long.collapse(&m, &inputs);
+        assert_eq!(c.length_factor, 1.0);
+        assert_eq!(c.collapse_pa, c.collapse_long_pa);
+        let short = Tube {
+            unsupported_length_m: 0.75,
+            ..long
+        };
+        let c = short.collapse(&m, &inputs);
+        assert!(
+            c.length_factor > 1.5 && c.collapse_pa > c.collapse_long_pa,
+            "{c:?}"
+        );
+        assert!(c.collapse_pa < short.buckling_pressure(&m).0);
+    }
+
+    #[test]
+    fn bad_collapse_inputs_are_refused() {
+        let e = CollapseInputs {
+            ovality: 0.2,
+            fabrication_factor: 1.0,
+        }
+        .validate()
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.starts_with("`ovality` = 0.2 is out of range: allowed [0, 0.05]"),
+            "{e}"
+        );
+        let e = CollapseInputs {
+            ovality: 0.005,
+            fabrication_factor: 1.2,
+        }
+        .validate()
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("`fabrication_factor` = 1.2"), "{e}");
     }
 
     #[test]

@@ -259,6 +259,14 @@ struct VehicleFile {
     ballast: BallastSection,
     hydrodynamics: HydroSection,
     environment: EnvironmentSection,
+    // Hull design only: `sepiida hull` reads and validates these (sepiida-hull's
+    // vehicle_sections); the dynamics take their results through [added_mass] and
+    // [hydrodynamics]. Accepted here so that a file describing them still loads.
+    #[serde(default)]
+    #[allow(dead_code)]
+    lifting_surface: Vec<toml::Table>,
+    #[allow(dead_code)]
+    pressure_hull: Option<toml::Table>,
 }
 
 #[derive(Debug, Deserialize)]

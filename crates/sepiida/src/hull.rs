@@ -1,6 +1,7 @@
-//! `sepiida hull`: the hull design report (geometry, hydrostatics, added mass, drag and lift,
-//! pressure hull) beside the paper's Tables II and III, the profile plot, and writing the
-//! results into a vehicle file; `sepiida hull fit`: coefficients from a CFD sweep.
+//! `sepiida hull`: the hull design report (geometry and lifting surfaces, hydrostatics, added
+//! mass, drag and lift, the pressure hull's depth rating) beside the paper's Tables II and
+//! III, the profile plot, and writing the results into a vehicle file; `sepiida hull fit`:
+//! coefficients from a CFD sweep.
 
 mod fit;
 mod report;
@@ -12,6 +13,7 @@ use std::process::ExitCode;
 
 use anyhow::{Context, anyhow};
 use clap::{Args, Subcommand};
+use sepiida_hull::vehicle_sections::{self, PressureHullSpec};
 use sepiida_hull::{Material, MyringHull};
 use sepiida_model::{HullShape, PAPER_VEHICLE_TOML};
 
@@ -44,7 +46,8 @@ pub struct HullArgs {
     /// Write report.txt and profile.csv only, not the PNG/SVG figures.
     #[arg(long)]
     no_plots: bool,
-    /// Depth of the pressure-hull check (m).
+    /// Depth of the pressure-hull check (m): every failure mode's safety factor there, and
+    /// whether the hull can go that deep.
     #[arg(
         long,
         value_name = "M",
@@ -52,18 +55,20 @@ pub struct HullArgs {
         allow_negative_numbers = true
     )]
     depth: f64,
-    /// Wall thickness of the pressure tube (mm) [default: 2.77, the wall of 6 in schedule 5
-    /// pipe; the paper does not give it].
+    /// Wall thickness of the body tube (mm) [default: the file's [pressure_hull] wall_mm, or
+    /// 2.77, the wall of 6 in schedule 5 pipe, for every wall when the file has none; the
+    /// paper does not give it].
     #[arg(long, value_name = "MM", allow_negative_numbers = true)]
     wall_mm: Option<f64>,
     /// Unsupported length of the tube between the parts that hold it round (mm) [default: the
-    /// cylinder between nose and flange, b − b2].
+    /// file's [pressure_hull], or the cylinder between nose and flange, b − b2].
     #[arg(long, value_name = "MM", allow_negative_numbers = true)]
     unsupported_mm: Option<f64>,
-    /// Built-in hull material: al6061-t6 (yield 276 MPa, E 68.9 GPa, ν 0.33). Give
-    /// --yield-mpa, --youngs-gpa and --poisson together for any other.
-    #[arg(long, value_name = "NAME", default_value = "al6061-t6")]
-    material: String,
+    /// Built-in hull material: al6061-t6 (yield 276 MPa, E 68.9 GPa, ν 0.33) [default: the
+    /// file's [pressure_hull], or al6061-t6]. Give --yield-mpa, --youngs-gpa and --poisson
+    /// together for any other.
+    #[arg(long, value_name = "NAME")]
+    material: Option<String>,
     /// Yield strength of a custom material (MPa).
     #[arg(long, value_name = "MPA", requires_all = ["youngs_gpa", "poisson"], allow_negative_numbers = true)]
     yield_mpa: Option<f64>,
@@ -73,6 +78,14 @@ pub struct HullArgs {
     /// Poisson's ratio of a custom material.
     #[arg(long, value_name = "NU", requires_all = ["yield_mpa", "youngs_gpa"], allow_negative_numbers = true)]
     poisson: Option<f64>,
+    /// Out-of-roundness f0 = (D_max − D_min)/D of the body tube [default: the file's, or
+    /// 0.005, DNV-ST-F101's smallest].
+    #[arg(long, value_name = "F0", allow_negative_numbers = true)]
+    ovality: Option<f64>,
+    /// Fabrication factor α_fab of the tube (1.00 seamless, 0.93 UO/TRB/ERW, 0.85 UOE)
+    /// [default: the file's, or 1.00].
+    #[arg(long, value_name = "ALPHA", allow_negative_numbers = true)]
+    fabrication_factor: Option<f64>,
     /// Speed at which the Reynolds number and K_q are evaluated (m/s).
     #[arg(
         long,
@@ -101,9 +114,6 @@ struct FitArgs {
     write: Option<PathBuf>,
 }
 
-/// Wall of 6 in schedule 5 pipe (0.109 in), the default wall: an estimate, stated as such.
-const DEFAULT_WALL_MM: f64 = 2.7686;
-
 /// Run `sepiida hull` or `sepiida hull fit`.
 pub fn run(args: HullArgs) -> Result<ExitCode, Failure> {
     if let Some(HullCommand::Fit(f)) = &args.command {
@@ -111,24 +121,29 @@ pub fn run(args: HullArgs) -> Result<ExitCode, Failure> {
     }
     let (vehicle, origin) = load_vehicle(args.vehicle.as_deref())?;
     let what = format!("vehicle file {origin}");
+    let source_text = match &args.vehicle {
+        Some(p) => fs::read_to_string(p)
+            .with_context(|| format!("vehicle file {}: cannot read the file", p.display()))
+            .bad_input()?,
+        None => PAPER_VEHICLE_TOML.to_string(),
+    };
     let hull = myring(&vehicle.hull_shape);
     hull.validate()
         .with_context(|| format!("{what}: [hull]"))
         .bad_input()?;
-    let material = material(&args).bad_input()?;
-    let wall_m = args.wall_mm.unwrap_or(DEFAULT_WALL_MM) * 1e-3;
-    let unsupported_m = args
-        .unsupported_mm
-        .map_or(hull.mid_length_m - hull.flange_length_m, |mm| mm * 1e-3);
+    let sections = vehicle_sections::parse(&source_text, &hull)
+        .with_context(|| what.clone())
+        .bad_input()?;
     check_positive("--speed", args.speed, "m/s").bad_input()?;
     check_positive("--depth", args.depth, "m").bad_input()?;
+    let pressure_from_file = sections.pressure_hull.is_some();
+    let pressure = pressure_spec(&args, sections.pressure_hull, &hull).bad_input()?;
     let request = report::Request {
         hull,
-        material,
+        surfaces: sections.surfaces,
+        pressure,
+        pressure_from_file,
         depth_m: args.depth,
-        wall_m,
-        wall_assumed: args.wall_mm.is_none(),
-        unsupported_m,
         reference_speed_m_s: args.speed,
     };
     let result = report::compute(&vehicle, &request).bad_input()?;
@@ -142,7 +157,7 @@ pub fn run(args: HullArgs) -> Result<ExitCode, Failure> {
     fs::create_dir_all(&out)
         .with_context(|| format!("cannot create the output folder {}", out.display()))
         .run_failed()?;
-    report::write_outputs(&out, &hull, &text, !args.no_plots).run_failed()?;
+    report::write_outputs(&out, &request, &text, !args.no_plots).run_failed()?;
     println!("Wrote {}", out.display());
 
     let target = match (&args.write, &args.write_to) {
@@ -157,12 +172,6 @@ pub fn run(args: HullArgs) -> Result<ExitCode, Failure> {
     };
     if let Some(target) = target {
         let target = target.bad_input()?;
-        let source_text = match &args.vehicle {
-            Some(p) => fs::read_to_string(p)
-                .with_context(|| format!("vehicle file {}: cannot read the file", p.display()))
-                .bad_input()?,
-            None => PAPER_VEHICLE_TOML.to_string(),
-        };
         let updates = write::updates(&result, !args.keep_hydrodynamics);
         write::write_vehicle(&source_text, &updates, &target)?;
         println!(
@@ -198,16 +207,56 @@ fn myring(s: &HullShape) -> MyringHull {
     }
 }
 
-fn material(args: &HullArgs) -> anyhow::Result<Material> {
+/// The pressure hull: the file's `[pressure_hull]` or the documented defaults, with the
+/// command line's overrides. Without the table, --wall-mm sets every wall (the default
+/// choice is one wall throughout); with it, only the body tube's.
+fn pressure_spec(
+    args: &HullArgs,
+    from_file: Option<PressureHullSpec>,
+    hull: &MyringHull,
+) -> anyhow::Result<PressureHullSpec> {
+    let in_file = from_file.is_some();
+    let mut spec = from_file.unwrap_or_else(|| PressureHullSpec::default_choices(hull));
+    if let Some(m) = material(args)? {
+        spec.material = m;
+    }
+    if let Some(mm) = args.wall_mm {
+        check_positive("--wall-mm", mm, "mm")?;
+        spec.wall_m = mm * 1e-3;
+        if !in_file {
+            spec.nose_cap_thickness_m = spec.wall_m;
+            spec.aft_thickness_m = spec.wall_m;
+        }
+    }
+    if let Some(mm) = args.unsupported_mm {
+        check_positive("--unsupported-mm", mm, "mm")?;
+        spec.unsupported_length_m = mm * 1e-3;
+    }
+    if let Some(f0) = args.ovality {
+        spec.collapse.ovality = f0;
+    }
+    if let Some(a) = args.fabrication_factor {
+        spec.collapse.fabrication_factor = a;
+    }
+    spec.collapse
+        .validate()
+        .map_err(|e| anyhow!("--ovality/--fabrication-factor or [pressure_hull]: {e}"))?;
+    Ok(spec)
+}
+
+fn material(args: &HullArgs) -> anyhow::Result<Option<Material>> {
     if let (Some(y), Some(e), Some(nu)) = (args.yield_mpa, args.youngs_gpa, args.poisson) {
         return Material::new("custom material", y * 1e6, e * 1e9, nu)
+            .map(Some)
             .map_err(|e| anyhow!("--yield-mpa/--youngs-gpa/--poisson: {e}"));
     }
-    match args.material.to_ascii_lowercase().as_str() {
-        "al6061-t6" | "6061-t6" => Ok(Material::aluminium_6061_t6()),
-        other => Err(anyhow!(
-            "--material `{other}` is not built in (built in: al6061-t6); give \
-             --yield-mpa, --youngs-gpa and --poisson for another material"
-        )),
+    match &args.material {
+        None => Ok(None),
+        Some(name) => Material::by_name(name).map(Some).ok_or_else(|| {
+            anyhow!(
+                "--material `{name}` is not built in (built in: al6061-t6); give \
+                 --yield-mpa, --youngs-gpa and --poisson for another material"
+            )
+        }),
     }
 }

@@ -16,19 +16,52 @@ const SWEEP: &str = concat!(
     "/../sepiida-hull/tests/data/synthetic_sweep.csv"
 );
 
-/// The first two numbers on the line that starts with `symbol` in a comparison table.
-fn ours_and_paper(text: &str, symbol: &str) -> (f64, f64) {
-    let line = text
-        .lines()
-        .find(|l| l.trim_start().starts_with(symbol))
+/// The cell of column `column` (a header word: `hull`, a surface's name, `total`, `paper`)
+/// on the row that starts with `symbol` in a comparison table.
+fn cell(text: &str, symbol: &str, column: &str) -> f64 {
+    let lines: Vec<&str> = text.lines().collect();
+    let row = lines
+        .iter()
+        .position(|l| l.trim_start().starts_with(symbol))
         .unwrap_or_else(|| panic!("no {symbol} row in\n{text}"));
-    let nums: Vec<f64> = line
+    let header = lines[..row]
+        .iter()
+        .rev()
+        .find(|l| l.contains(" total ") && l.contains(" paper "))
+        .expect("a table header above the row");
+    let i = header
+        .split_whitespace()
+        .position(|w| w == column)
+        .unwrap_or_else(|| panic!("no column {column} in {header}"));
+    let cells: Vec<&str> = lines[row]
         .trim_start()
         .trim_start_matches(symbol)
         .split_whitespace()
-        .filter_map(|w| w.parse().ok())
         .collect();
-    (nums[0], nums[1])
+    cells[i]
+        .parse()
+        .unwrap_or_else(|_| panic!("{symbol}/{column}: {}", cells[i]))
+}
+
+/// Our total and the paper's value on the row of `symbol`.
+fn ours_and_paper(text: &str, symbol: &str) -> (f64, f64) {
+    (cell(text, symbol, "total"), cell(text, symbol, "paper"))
+}
+
+/// A copy of the paper vehicle with `edit` applied to its text, in `dir`.
+fn edited_vehicle(dir: &Scratch, name: &str, edit: impl Fn(&str) -> String) -> String {
+    let path = dir.file(name);
+    fs::write(&path, edit(&fs::read_to_string(PAPER_VEHICLE).unwrap())).unwrap();
+    path
+}
+
+/// The paper vehicle's text without its [[lifting_surface]] tables.
+fn without_wings(text: &str) -> String {
+    let start = text
+        .find("[[lifting_surface]]")
+        .expect("the file has wings");
+    let end = start + text[start..].find("\n\n").unwrap();
+    format!("{}{}", &text[..start], &text[end..])
 }
 
 /// The value of `key = …` in a TOML text.
@@ -54,13 +87,27 @@ fn report_puts_ours_beside_tables_ii_and_iii_and_writes_the_profile() {
     let o = sepiida(&["hull", PAPER_VEHICLE, "--out", "hull"], dir.path());
     assert_status(&o, 0);
     let text = stdout(&o);
-    let (ours, paper) = ours_and_paper(&text, "Z_ẇ");
+    // The bare hull's heave added mass is within 5 % of Table III; the wings add theirs.
+    let hull = cell(&text, "Z_ẇ", "hull");
+    let (total, paper) = ours_and_paper(&text, "Z_ẇ");
     assert_eq!(paper, -20.3778);
-    assert!((ours / paper - 1.0).abs() < 0.05, "Z_ẇ {ours}");
+    assert!((hull / paper - 1.0).abs() < 0.05, "Z_ẇ {hull}");
+    assert!((total - hull - cell(&text, "Z_ẇ", "wings")).abs() < 2e-4);
+    assert!(total < hull, "the wings add heave added mass");
+    // Wings in the x–y plane add nothing in sway.
+    assert_eq!(cell(&text, "Y_v̇", "wings"), 0.0);
     for symbol in [
         "X_u̇", "Y_v̇", "K_ṗ", "M_q̇", "N_ṙ", "K_D0", "K_D ", "K_α", "K_M ", "K_q",
     ] {
         ours_and_paper(&text, symbol);
+    }
+    // The shipped wings are sized and placed for Table II's K_α and K_M (docs/hull.md §3).
+    for symbol in ["K_α", "K_M "] {
+        let (ours, paper) = ours_and_paper(&text, symbol);
+        assert!(
+            (ours / paper - 1.0).abs() < 0.005,
+            "{symbol}: {ours} vs {paper}"
+        );
     }
     // The large differences are explained, not hidden.
     assert!(text.contains("Why M_q̇ and N_ṙ differ"), "{text}");
@@ -68,8 +115,19 @@ fn report_puts_ours_beside_tables_ii_and_iii_and_writes_the_profile() {
         text.contains("NOT covered"),
         "the hydrostatics verdict: {text}"
     );
-    assert!(text.contains("buckles at"), "{text}");
-    for f in ["profile.png", "profile.svg", "profile.csv", "report.txt"] {
+    // No citation of anything outside the repository.
+    assert!(
+        !text.contains("model spec") && !text.contains("shared/"),
+        "{text}"
+    );
+    for f in [
+        "profile.png",
+        "profile.svg",
+        "planform.png",
+        "planform.svg",
+        "profile.csv",
+        "report.txt",
+    ] {
         assert!(dir.path().join("hull").join(f).is_file(), "{f} not written");
     }
     let csv = fs::read_to_string(dir.path().join("hull/profile.csv")).unwrap();
@@ -213,10 +271,13 @@ fn custom_material_changes_the_safety_factor() {
         dir.path(),
     );
     assert_status(&o, 0);
+    // The body's yield row: limit (MPa), safety factor, depth.
     let sf = |t: &str| -> f64 {
-        let l = t.lines().find(|l| l.contains("thin wall: hoop")).unwrap();
-        let i = l.find("safety factor ").unwrap() + "safety factor ".len();
-        l[i..].split_whitespace().next().unwrap().parse().unwrap()
+        let l = t
+            .lines()
+            .find(|l| l.trim_start().starts_with("body tube     yield"))
+            .unwrap_or_else(|| panic!("no yield row in {t}"));
+        l.split_whitespace().nth(4).unwrap().parse().unwrap()
     };
     assert!((sf(&stdout(&o)) / sf(&al) - 2.0).abs() < 0.01);
 }
@@ -275,4 +336,171 @@ fn bad_sweep_names_the_file_and_line() {
         e.contains("bad.csv: line 3, column `drag_n`: `oops` is not a finite number"),
         "{e}"
     );
+}
+
+/// The numbers of the depth table's row for `part` and `mode`: limit (MPa), SF, depth (m).
+fn mode_row(text: &str, part: &str, mode: &str) -> (f64, f64, f64, String) {
+    let l = text
+        .lines()
+        .find(|l| {
+            let t = l.trim_start();
+            t.starts_with(part) && t[part.len()..].trim_start().starts_with(mode)
+        })
+        .unwrap_or_else(|| panic!("no {part} / {mode} row in\n{text}"));
+    let rest = l.trim_start()[part.len()..].trim_start()[mode.len()..].to_string();
+    let n: Vec<f64> = rest
+        .split_whitespace()
+        .take(3)
+        .map(|w| w.parse().unwrap())
+        .collect();
+    (n[0], n[1], n[2], l.to_string())
+}
+
+#[test]
+fn depth_answers_can_it_go_there_with_every_mode_side_by_side() {
+    let dir = Scratch::new("depth");
+    let o = sepiida(
+        &["hull", "--depth", "100", "--no-plots", "--out", "h"],
+        dir.path(),
+    );
+    assert_status(&o, 0);
+    let text = stdout(&o);
+    let modes = [
+        ("body tube", "yield"),
+        ("body tube", "buckling"),
+        ("body tube", "collapse, out-of-round"),
+        ("body tube", "collapse, long pipe"),
+        ("nose cap", "yield"),
+        ("nose cap", "buckling"),
+        ("tail shell", "yield"),
+        ("tail shell", "buckling"),
+    ];
+    let mut smallest = f64::INFINITY;
+    for (part, mode) in modes {
+        let (limit, sf, depth, line) = mode_row(&text, part, mode);
+        // SF = limit / ρgh, depth = limit / ρg, at 100 m in fresh water.
+        assert!((sf - limit / 0.981).abs() < 0.01, "{line}");
+        assert!((depth - limit / 0.00981).abs() < 1.0, "{line}");
+        if !line.contains("not rated") {
+            smallest = smallest.min(sf);
+        }
+    }
+    // The thin tube collapses first, and the answer names it.
+    let (_, sf, depth, line) = mode_row(&text, "body tube", "collapse, out-of-round");
+    assert!(line.ends_with("← governs"), "{line}");
+    assert_eq!(sf, smallest);
+    assert!(
+        text.contains(&format!(
+            "Depth rating: {depth:.0} m, governed by body tube collapse"
+        )),
+        "{text}"
+    );
+    assert!(text.contains("Can it go to 100 m? yes"), "{text}");
+    // Deeper than the rating: no.
+    let o = sepiida(
+        &["hull", "--depth", "200", "--no-plots", "--out", "h"],
+        dir.path(),
+    );
+    assert!(
+        stdout(&o).contains("Can it go to 200 m? NO"),
+        "{}",
+        stdout(&o)
+    );
+    // More ovality lowers the collapse pressure.
+    let o = sepiida(
+        &["hull", "--ovality", "0.02", "--no-plots", "--out", "h"],
+        dir.path(),
+    );
+    let (limit_oval, ..) = mode_row(&stdout(&o), "body tube", "collapse, out-of-round");
+    let (limit, ..) = mode_row(&text, "body tube", "collapse, out-of-round");
+    assert!(limit_oval < limit, "{limit_oval} vs {limit}");
+    let o = sepiida(
+        &["hull", "--ovality", "0.5", "--no-plots", "--out", "h"],
+        dir.path(),
+    );
+    assert_status(&o, 2);
+    assert!(
+        stderr(&o).contains("`ovality` = 0.5 is out of range: allowed [0, 0.05]"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn a_bare_hull_file_and_a_flat_bulkhead() {
+    let dir = Scratch::new("bare");
+    let bare = edited_vehicle(&dir, "bare.toml", |t| {
+        without_wings(t).replace("aft_closure = \"tail\"", "aft_closure = \"flat-clamped\"")
+    });
+    let o = sepiida(&["hull", &bare, "--no-plots", "--out", "h"], dir.path());
+    assert_status(&o, 0);
+    let text = stdout(&o);
+    assert!(
+        text.contains("Lifting surfaces: none in the file"),
+        "{text}"
+    );
+    // Without wings, Z_ẇ is the hull's alone and K_q vanishes.
+    assert_eq!(cell(&text, "Z_ẇ", "hull"), cell(&text, "Z_ẇ", "total"));
+    assert_eq!(cell(&text, "K_q", "total"), 0.0);
+    // A 2.77 mm flat bulkhead yields long before the tube collapses.
+    let (_, _, _, line) = mode_row(&text, "aft bulkhead", "yield");
+    assert!(
+        line.contains("clamped edge, Roark Table 11.2 case 10b"),
+        "{line}"
+    );
+    assert!(line.ends_with("← governs"), "{line}");
+    assert!(!text.contains("tail shell"), "{text}");
+}
+
+#[test]
+fn bad_lifting_surface_and_pressure_hull_values_name_the_file_and_key() {
+    let dir = Scratch::new("bad-wings");
+    let bad = edited_vehicle(&dir, "bad.toml", |t| {
+        t.replace("span_mm = 163.7", "span_mm = -10.0")
+    });
+    let o = sepiida(&["hull", &bad, "--no-plots", "--out", "h"], dir.path());
+    assert_status(&o, 2);
+    let e = stderr(&o);
+    assert!(e.contains("bad.toml"), "{e}");
+    assert!(
+        e.contains("`lifting_surface[0].span_mm` = -10 is out of range: allowed (0, 10000] mm"),
+        "{e}"
+    );
+    let bad = edited_vehicle(&dir, "bad2.toml", |t| {
+        t.replace("quarter_chord_mm = 969.0", "quarter_chord_mm = 2000.0")
+    });
+    let e = stderr(&sepiida(
+        &["hull", &bad, "--no-plots", "--out", "h"],
+        dir.path(),
+    ));
+    assert!(
+        e.contains("`lifting_surface[0].quarter_chord_mm` = 2000 is out of range")
+            && e.contains("the root chord must lie on the hull"),
+        "{e}"
+    );
+    let bad = edited_vehicle(&dir, "bad3.toml", |t| {
+        t.replace("nose_cap = \"hemisphere\"", "nose_cap = \"cone\"")
+    });
+    let e = stderr(&sepiida(
+        &["hull", &bad, "--no-plots", "--out", "h"],
+        dir.path(),
+    ));
+    assert!(
+        e.contains("`pressure_hull.nose_cap`: `cone` is not allowed"),
+        "{e}"
+    );
+    // The simulator still loads a file with these sections (it does not use them).
+    let o = sepiida(
+        &[
+            "simulate",
+            FIG15,
+            "--vehicle",
+            PAPER_VEHICLE,
+            "--no-plots",
+            "--out",
+            "sim",
+        ],
+        dir.path(),
+    );
+    assert_status(&o, 0);
 }

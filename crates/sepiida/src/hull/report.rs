@@ -4,12 +4,14 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use anyhow::Context;
-use sepiida_hull::drag_lift::{self, EstimateSettings};
+use sepiida_hull::drag_lift::{self, Contribution, EstimateSettings};
 use sepiida_hull::paper::{self, Published};
-use sepiida_hull::pressure_hull::wall_for_safety_factor;
+use sepiida_hull::pressure_hull::{CollapseInputs, wall_for_safety_factor, water_pressure};
+use sepiida_hull::vehicle_sections::{AftClosureKind, NoseCapKind, PressureHullSpec};
 use sepiida_hull::{
-    AddedMass, BodyProperties, BuoyancyBalance, DragLiftEstimate, LambFactors, Material,
-    MyringHull, Tube, TubeCheck,
+    AddedMass, AddedMassBreakdown, BodyProperties, BuoyancyBalance, Collapse, DepthRating,
+    DragLiftEstimate, EdgeSupport, LambFactors, LiftingSurface, MyringHull, Orientation,
+    PressureHull, TailShell, Tube, TubeCheck,
 };
 use sepiida_model::Vehicle;
 use sepiida_report::{Figure, Line, Panel, TimeTable, render_png, render_svg};
@@ -20,11 +22,11 @@ use crate::inputs::Origin;
 #[derive(Debug, Clone)]
 pub struct Request {
     pub hull: MyringHull,
-    pub material: Material,
+    pub surfaces: Vec<LiftingSurface>,
+    pub pressure: PressureHullSpec,
+    /// Whether the pressure hull is the file's `[pressure_hull]` (else the defaults).
+    pub pressure_from_file: bool,
     pub depth_m: f64,
-    pub wall_m: f64,
-    pub wall_assumed: bool,
-    pub unsupported_m: f64,
     pub reference_speed_m_s: f64,
 }
 
@@ -34,15 +36,21 @@ pub struct HullResult {
     pub props: BodyProperties,
     pub balance: BuoyancyBalance,
     pub lamb: LambFactors,
-    pub added: AddedMass,
+    pub added: AddedMassBreakdown,
     pub added_about_nose: AddedMass,
     pub estimate: DragLiftEstimate,
-    pub tube: Tube,
+    pub pressure: PressureHull,
+    pub rating: DepthRating,
     pub check: TubeCheck,
-    /// Walls giving the paper's 9.56 at its depth by thin hoop, von Mises and buckling.
-    pub walls_for_body: [Option<f64>; 3],
-    /// The same for the tail's 8.16 (thin hoop and von Mises on the body tube).
-    pub walls_for_tail: [Option<f64>; 2],
+    pub collapse: Collapse,
+    /// Walls giving the paper's 9.56 at 100 m by thin hoop, von Mises, perfect buckling and
+    /// collapse with ovality.
+    pub walls_for_body: [Option<f64>; 4],
+    /// The tail wall giving the paper's 8.16 at 100 m by our tail membrane analysis.
+    pub tail_wall_for_tail: Option<f64>,
+    /// The tail membrane's largest von Mises stress and the body's thin-wall one, over p,
+    /// for the same wall as the body.
+    pub tail_and_body_stress_per_pa: (f64, f64),
 }
 
 pub fn compute(vehicle: &Vehicle, req: &Request) -> anyhow::Result<HullResult> {
@@ -57,42 +65,48 @@ pub fn compute(vehicle: &Vehicle, req: &Request) -> anyhow::Result<HullResult> {
         rho,
     );
     let lamb = LambFactors::prolate(props.length_m / props.max_diameter_m);
-    let added = AddedMass::strip_theory(&body, &[], props.centre_of_buoyancy_m, rho);
-    let added_about_nose = AddedMass::strip_theory(&body, &[], 0.0, rho);
+    let cb = props.centre_of_buoyancy_m;
+    let added = AddedMass::breakdown(&body, &req.surfaces, cb, rho);
+    let added_about_nose = AddedMass::bare_hull(&body, 0.0, rho);
     let settings = EstimateSettings {
         rho,
         reference_speed_m_s: req.reference_speed_m_s,
         ..EstimateSettings::default()
     };
-    let estimate = drag_lift::estimate(
-        &body,
-        &[],
-        props.centre_of_buoyancy_m,
-        added.m_wdot,
-        &settings,
-    )?;
-    let tube = Tube {
-        outer_radius_m: 0.5 * req.hull.diameter_m,
-        wall_m: req.wall_m,
-        unsupported_length_m: req.unsupported_m,
-    };
-    tube.validate()
+    let estimate = drag_lift::estimate(&body, &req.surfaces, cb, &settings)?;
+    let pressure = req.pressure.build(&req.hull);
+    pressure
+        .tube
+        .validate()
         .map_err(|e| anyhow::anyhow!("--wall-mm/--unsupported-mm: {e}"))?;
-    let check = tube.check(&req.material, req.depth_m, rho, g);
-    let m = &req.material;
-    let (r, l) = (tube.outer_radius_m, tube.unsupported_length_m);
+    let rating = DepthRating::of(&pressure);
+    let m = &pressure.material;
+    let check = pressure.tube.check(m, req.depth_m, rho, g);
+    let collapse = pressure.tube.collapse(m, &pressure.collapse);
+    let (r, l) = (
+        pressure.tube.outer_radius_m,
+        pressure.tube.unsupported_length_m,
+    );
     let at_100 = |t: &Tube| t.check(m, 100.0, rho, g);
+    let p100 = water_pressure(100.0, rho, g);
     let body_sf = paper::SAFETY_FACTOR_BODY_100M;
-    let tail_sf = paper::SAFETY_FACTOR_TAIL_100M;
+    let inputs: CollapseInputs = pressure.collapse;
     let walls_for_body = [
         wall_for_safety_factor(r, l, body_sf, |t| at_100(t).safety_thin_hoop),
         wall_for_safety_factor(r, l, body_sf, |t| at_100(t).safety_von_mises),
         wall_for_safety_factor(r, l, body_sf, |t| at_100(t).safety_buckling),
+        wall_for_safety_factor(r, l, body_sf, |t| t.collapse(m, &inputs).collapse_pa / p100),
     ];
-    let walls_for_tail = [
-        wall_for_safety_factor(r, l, tail_sf, |t| at_100(t).safety_thin_hoop),
-        wall_for_safety_factor(r, l, tail_sf, |t| at_100(t).safety_von_mises),
-    ];
+    let tail_at = |wall: f64| TailShell::of(&req.hull, wall);
+    let tail_wall_for_tail = wall_for_safety_factor(r, l, paper::SAFETY_FACTOR_TAIL_100M, |t| {
+        tail_at(t.wall_m).yield_pressure(m) / p100
+    });
+    let wall = pressure.tube.wall_m;
+    let tail_and_body_stress_per_pa = (
+        tail_at(wall).membrane().von_mises_per_pa,
+        // The body's thin-wall von Mises, (√3/2) pR/t: membrane against membrane.
+        0.5 * 3f64.sqrt() * pressure.tube.thin_hoop_stress(1.0),
+    );
     Ok(HullResult {
         props,
         balance,
@@ -100,10 +114,13 @@ pub fn compute(vehicle: &Vehicle, req: &Request) -> anyhow::Result<HullResult> {
         added,
         added_about_nose,
         estimate,
-        tube,
+        pressure,
+        rating,
         check,
+        collapse,
         walls_for_body,
-        walls_for_tail,
+        tail_wall_for_tail,
+        tail_and_body_stress_per_pa,
     })
 }
 
@@ -112,38 +129,9 @@ fn difference(ours: f64, paper: f64) -> String {
     if paper == 0.0 {
         format!("{:+.4}", ours - paper)
     } else {
-        format!("{:+.1} %", 100.0 * (ours - paper) / paper.abs())
-    }
-}
-
-struct Table {
-    text: String,
-}
-
-impl Table {
-    fn new(title: &str) -> Self {
-        let mut text = String::new();
-        let _ = writeln!(text, "\n{title}");
-        let _ = writeln!(
-            text,
-            "  {:<6} {:>11} {:>11} {:>9}  {:<12} note",
-            "", "ours", "paper", "diff", "unit"
-        );
-        Self { text }
-    }
-
-    fn row(&mut self, p: &Published, ours: f64, note: &str) {
-        // Below the printed precision, so that a symmetric zero does not print as −0.0000.
-        let ours = clean(ours);
-        let _ = writeln!(
-            self.text,
-            "  {} {:>11.4} {:>11.4} {:>9}  {:<12} {note}",
-            pad(p.symbol, 6),
-            ours,
-            p.value,
-            difference(ours, p.value),
-            p.unit
-        );
+        let pct = 100.0 * (ours - paper) / paper.abs();
+        // No "−0.0 %": a match to the printed precision reads as one.
+        format!("{:+.1} %", if pct.abs() < 0.05 { 0.0 } else { pct })
     }
 }
 
@@ -162,6 +150,15 @@ pub fn pad(text: &str, width: usize) -> String {
     format!("{text}{}", " ".repeat(width.saturating_sub(shown)))
 }
 
+/// `text` right-aligned in `width` columns, not counting combining marks.
+fn rpad(text: &str, width: usize) -> String {
+    let shown = text
+        .chars()
+        .filter(|c| !('\u{300}'..='\u{36f}').contains(c))
+        .count();
+    format!("{}{text}", " ".repeat(width.saturating_sub(shown)))
+}
+
 fn find(table: &[Published], symbol: &str) -> Published {
     *table
         .iter()
@@ -169,13 +166,74 @@ fn find(table: &[Published], symbol: &str) -> Published {
         .expect("symbol in the paper's table")
 }
 
+/// A comparison table with one column per contribution (hull, each surface), the total,
+/// the paper's value and the difference.
+struct Table {
+    text: String,
+}
+
+const COL: usize = 10;
+
+impl Table {
+    fn new(title: &str, parts: &[String]) -> Self {
+        let mut text = String::new();
+        let _ = writeln!(text, "\n{title}");
+        let mut head = format!("  {:<6}", "");
+        for p in parts {
+            let name: String = p.chars().take(COL).collect();
+            head += &format!(" {}", rpad(&name, COL));
+        }
+        let _ = writeln!(
+            text,
+            "{head} {} {} {}  {:<12} note",
+            rpad("total", COL),
+            rpad("paper", COL),
+            rpad("diff", 9),
+            "unit"
+        );
+        Self { text }
+    }
+
+    fn row(&mut self, p: &Published, parts: &[f64], total: f64, note: &str) {
+        let total = clean(total);
+        let mut line = format!("  {}", pad(p.symbol, 6));
+        for v in parts {
+            line += &format!(" {:>COL$.4}", clean(*v));
+        }
+        let _ = writeln!(
+            self.text,
+            "{line} {total:>COL$.4} {:>COL$.4} {:>9}  {:<12} {note}",
+            p.value,
+            difference(total, p.value),
+            p.unit
+        );
+    }
+}
+
+fn orientation_text(o: &Orientation) -> String {
+    match o {
+        Orientation::Horizontal => "horizontal (x–y plane)".into(),
+        Orientation::Vertical => "vertical (x–z plane)".into(),
+        Orientation::Roll(phi) => format!("rolled {:.1}° from the x–y plane", phi.to_degrees()),
+    }
+}
+
 pub fn render(vehicle: &Vehicle, origin: &Origin, req: &Request, r: &HullResult) -> String {
     let mut s = String::new();
+    let _ = writeln!(s, "Hull of {} ({origin})", vehicle.name);
+    geometry(&mut s, vehicle, req, r);
+    surfaces(&mut s, req, r);
+    hydrostatics(&mut s, vehicle, r);
+    added_mass(&mut s, req, r);
+    hydrodynamics(&mut s, req, r);
+    pressure(&mut s, req, r, vehicle);
+    s
+}
+
+fn geometry(s: &mut String, vehicle: &Vehicle, req: &Request, r: &HullResult) {
     let h = &req.hull;
     let p = &r.props;
     let mm = |m: f64| m * 1e3;
-    let _ = writeln!(s, "Hull of {} ({origin})", vehicle.name);
-
     let _ = writeln!(
         s,
         "\nGeometry (Myring profile, paper Table I; n = {} and θ = {:.1}° are the file's choices)",
@@ -244,11 +302,63 @@ pub fn render(vehicle: &Vehicle, origin: &Origin, req: &Request, r: &HullResult)
     line("wetted area", format!("{:.4} m²", p.wetted_area_m2));
     line("frontal area", format!("{:.5} m²", p.frontal_area_m2));
     line("plan area", format!("{:.4} m²", p.plan_area_m2));
+}
 
+fn surfaces(s: &mut String, req: &Request, r: &HullResult) {
+    let mm = |m: f64| m * 1e3;
+    if req.surfaces.is_empty() {
+        let _ = writeln!(
+            s,
+            "\nLifting surfaces: none in the file ([[lifting_surface]]): a bare hull."
+        );
+        return;
+    }
+    let _ = writeln!(
+        s,
+        "\nLifting surfaces (the file's [[lifting_surface]]; C_Lα Helmbold–Polhamus, κ = 0.9;\n\
+         interference K_W(B), K_B(W) of slender-body theory; docs/hull.md §3–4)"
+    );
+    for (f, a) in req.surfaces.iter().zip(&r.estimate.surfaces) {
+        let _ = writeln!(
+            s,
+            "  {}: {}, root {:.0} / tip {:.0} mm chord, span {:.0} mm from the hull, sweep {:.1}°, t/c {:.2}\n    \
+             S {:.4} m² (pair), A {:.2}, λ {:.2}, mean chord {:.0} mm; its quarter chord {:.0} mm aft of\n    \
+             the nose tip, {:.0} mm {} CB; τ = r/s {:.3}, K_W(B) {:.3}, K_B(W) {:.3}; C_Lα {:.3}/rad;\n    \
+             normal-force slope {:.2} kg/m/rad; profile drag {:.4} kg/m (Re {:.2e})",
+            f.name,
+            orientation_text(&f.orientation),
+            mm(f.root_chord_m),
+            mm(f.tip_chord_m),
+            mm(f.span_m),
+            f.leading_edge_sweep_rad.to_degrees(),
+            f.thickness_ratio,
+            f.area_m2(),
+            f.aspect_ratio(),
+            f.taper(),
+            mm(f.mean_chord_m()),
+            mm(f.quarter_chord_m()),
+            mm(a.centre_forward_of_cb_m.abs()),
+            if a.centre_forward_of_cb_m < 0.0 {
+                "aft of"
+            } else {
+                "forward of"
+            },
+            a.radius_ratio,
+            a.k_wing_body,
+            a.k_body_wing,
+            a.lift_slope_per_rad,
+            a.normal_force_slope_kg_m,
+            a.profile_drag_kg_m,
+            a.reynolds
+        );
+    }
+}
+
+fn hydrostatics(s: &mut String, vehicle: &Vehicle, r: &HullResult) {
     let b = &r.balance;
     let _ = writeln!(
         s,
-        "\nHydrostatics (ρ = {} kg/m³)",
+        "\nHydrostatics (ρ = {} kg/m³; the hull's volume, lifting surfaces not counted)",
         vehicle.water_density_kg_m3
     );
     let mut line = |label: &str, value: String| {
@@ -293,21 +403,37 @@ pub fn render(vehicle: &Vehicle, origin: &Origin, req: &Request, r: &HullResult)
             "  The sealed Table I hull displaces {:.2} kg more than the vehicle weighs; neutral at\n  \
              half the bladder needs {:+.2} kg of ballast, or that much of the hull free-flooding.\n  \
              The simulator does not use this volume: it derives V_hull = m_total/ρ − V_neutral\n  \
-             = {:.2} L from the mass (model spec §5), which is what the paper's experiments imply.",
+             = {:.2} L from the mass (docs/model.md §2), which is what the paper's experiments imply.",
             -b.net_heaviness_empty_kg,
             b.ballast_for_half_bladder_kg(vehicle.water_density_kg_m3),
             vehicle.hull_volume_m3() * 1e3
         );
     }
+}
 
-    let a = &r.added;
+fn part_names(req: &Request) -> Vec<String> {
+    std::iter::once("hull".to_string())
+        .chain(req.surfaces.iter().map(|f| f.name.clone()))
+        .collect()
+}
+
+fn added_mass(s: &mut String, req: &Request, r: &HullResult) {
+    let b = &r.added;
+    let parts: Vec<AddedMass> = std::iter::once(b.hull)
+        .chain(b.surfaces.iter().copied())
+        .collect();
+    let col = |pick: fn(&AddedMass) -> f64| parts.iter().map(pick).collect::<Vec<f64>>();
     let mut t = Table::new(
-        "Added mass (paper Table III), strip theory on the bare hull about CB; X_u̇ from Lamb's k1",
+        "Added mass (paper Table III), strip theory about CB, each contribution; X_u̇ from Lamb's k1",
+        &part_names(req),
     );
     let myring = &paper::TABLE_III_MYRING;
     let cfd = &paper::TABLE_III_CFD;
+    let p = &r.props;
+    let a = &b.total;
     t.row(
         &find(cfd, "X_u̇"),
+        &col(|a| a.x_udot),
         a.x_udot,
         &format!(
             "vs CFD (no Myring value); k1 = {:.4} for L/d = {:.2}",
@@ -317,18 +443,35 @@ pub fn render(vehicle: &Vehicle, origin: &Origin, req: &Request, r: &HullResult)
     );
     t.row(
         &find(myring, "Y_v̇"),
+        &col(|a| a.y_vdot),
         a.y_vdot,
-        "paper includes wings (not in the file); see below",
+        "sway: vertical fins add here, wings do not",
     );
-    t.row(&find(myring, "Z_ẇ"), a.z_wdot, "= −ρV of the bare hull");
+    t.row(
+        &find(myring, "Z_ẇ"),
+        &col(|a| a.z_wdot),
+        a.z_wdot,
+        "heave: hull −ρV plus the wings' finned sections",
+    );
     t.row(
         &find(cfd, "K_ṗ"),
+        &col(|a| a.k_pdot),
         a.k_pdot,
-        "vs CFD; a body of revolution has none, fins give it",
+        "vs CFD; a body of revolution has none",
     );
-    t.row(&find(myring, "M_q̇"), a.m_qdot, "see below");
-    t.row(&find(myring, "N_ṙ"), a.n_rdot, "see below");
-    s += &t.text;
+    t.row(
+        &find(myring, "M_q̇"),
+        &col(|a| a.m_qdot),
+        a.m_qdot,
+        "see below",
+    );
+    t.row(
+        &find(myring, "N_ṙ"),
+        &col(|a| a.n_rdot),
+        a.n_rdot,
+        "see below",
+    );
+    s.push_str(&t.text);
     let _ = writeln!(
         s,
         "  M_ẇ = Z_q̇ = {:.4} kg·m (zero about the centroid of a bare hull); N_v̇ = Y_ṙ = {:.4} kg·m",
@@ -343,149 +486,325 @@ pub fn render(vehicle: &Vehicle, origin: &Origin, req: &Request, r: &HullResult)
         s,
         "  Why M_q̇ and N_ṙ differ so much: strip theory gives |M_q̇| ≤ |Z_ẇ| × (largest distance\n  \
          from CB)², at most {:.2} kg·m² with the paper's own Z_ẇ and this {:.0} mm hull, yet the\n  \
-         paper prints {:.2}. About the nose tip (the origin of §4.2) ours is {:.2} kg·m²: the\n  \
-         paper's value is not reproducible from its hull; we keep ours about CB, as the model needs.",
+         paper prints {:.2}. About the nose tip (the origin of §4.2) the bare hull's is {:.2} kg·m²:\n  \
+         the paper's value is not reproducible from its hull; we keep ours about CB, as the model needs.",
         z_paper.abs() * half * half,
-        mm(p.length_m),
+        p.length_m * 1e3,
         find(myring, "M_q̇").value,
         r.added_about_nose.m_qdot
     );
     let _ = writeln!(
         s,
-        "  Y_v̇ ≠ Z_ẇ in the paper (model spec §6.5): wings in the x–y plane add to Z_ẇ, not Y_v̇;\n  \
-         the paper's Y_v̇ − Z_ẇ = {:.1} kg would be the wings' share, with the axes swapped.",
+        "  Y_v̇ ≠ Z_ẇ in the paper (docs/model.md §6, where the paper is inconsistent): wings in the\n  \
+         x–y plane add to Z_ẇ, not Y_v̇; the paper's Y_v̇ − Z_ẇ = {:.1} kg would be the wings' share\n  \
+         with the axes swapped, yet its N_ṙ is smaller than its M_q̇.",
         find(myring, "Y_v̇").value - z_paper
     );
+}
 
+fn hydrodynamics(s: &mut String, req: &Request, r: &HullResult) {
     let e = &r.estimate;
+    let parts: Vec<&Contribution> = std::iter::once(&e.hull)
+        .chain(e.surface_contributions.iter())
+        .collect();
+    let col =
+        |pick: &dyn Fn(&Contribution) -> f64| parts.iter().map(|c| pick(c)).collect::<Vec<f64>>();
     let k = &e.polynomials;
-    let mut t = Table::new(&format!(
-        "Hydrodynamic coefficients (paper Table II), bare-hull estimate at {} m/s (Re = {:.2e}), fitted over |α| ≤ 10°",
-        req.reference_speed_m_s, e.reynolds
-    ));
+    let mut t = Table::new(
+        &format!(
+            "Hydrodynamic coefficients (paper Table II), each contribution, at {} m/s (hull Re = {:.2e}), fitted over |α| ≤ 10°",
+            req.reference_speed_m_s, e.reynolds
+        ),
+        &part_names(req),
+    );
     let t2 = &paper::TABLE_II;
     t.row(
         &find(t2, "K_D0"),
+        &col(&|c| c.polynomials.k_d0.value),
         k.k_d0.value,
         &format!(
-            "C_f {:.5} (ITTC-57) × form factor {:.3} × S_wet; paper adds wings, CFD",
+            "hull C_f {:.5} (ITTC-57) × form factor {:.3} × S_wet; panels 2C_f(1 + 2t/c + 60(t/c)⁴)",
             e.skin_friction_coefficient, e.form_factor
         ),
     );
     t.row(
         &find(t2, "K_D"),
+        &col(&|c| c.polynomials.k_d.value),
         k.k_d.value,
-        "ours: drag grows with α (lift tilted + cross-flow); the paper's < 0 (spec §6.4)",
+        "ours: drag grows with α (normal forces tilted, cross-flow); the paper's < 0",
     );
     t.row(
         &find(t2, "K_L0"),
+        &col(&|c| c.polynomials.k_l0.value),
         k.k_l0.value,
         "zero by symmetry; the paper's is the asymmetry of its CAD/fit",
     );
     t.row(
         &find(t2, "K_α"),
+        &col(&|c| c.polynomials.k_alpha.value),
         k.k_alpha.value,
         &format!(
-            "body lift {:.2} + cross-flow − K_D0; the paper's wings carry the rest",
+            "hull: body lift {:.2} + cross-flow − K_D0; panels: normal force − drag",
             e.body_lift_slope_kg_m
         ),
     );
-    t.row(&find(t2, "K_M0"), k.k_m0.value, "zero by symmetry");
+    t.row(
+        &find(t2, "K_M0"),
+        &col(&|c| c.polynomials.k_m0.value),
+        k.k_m0.value,
+        "zero by symmetry",
+    );
     t.row(
         &find(t2, "K_M"),
+        &col(&|c| c.polynomials.k_m.value),
         k.k_m.value,
         "without the Munk moment, which the model adds from m_f3 − m_f1",
     );
     t.row(
         &find(t2, "K_q"),
+        &col(&|c| c.k_q),
         e.k_q,
-        "fins and −Z_q̇ only: none on the bare hull",
+        "panels' damping x_ac² and −Z_q̇, over V at the reference speed",
     );
-    s += &t.text;
+    s.push_str(&t.text);
     let _ = writeln!(
         s,
         "  Also: cross-flow pitch damping K_Ω2 ≈ {:.3} N·m·s²/rad² (not written; the file's K_Ω1/K_Ω2\n  \
-         are calibrated). The file has no wing table: the paper's wings (span and chord not given)\n  \
-         carry most of its K_α and K_D0.",
+         are calibrated).",
         e.k_omega2
     );
+    if !req.surfaces.is_empty() {
+        let _ = writeln!(
+            s,
+            "  The paper gives no span or chord for its wings: the file's are estimates (docs/hull.md §3\n  \
+             says how they were chosen and how far the result is from Tables II and III)."
+        );
+    }
+}
 
-    let c = &r.check;
+fn pressure(s: &mut String, req: &Request, r: &HullResult, vehicle: &Vehicle) {
+    let (rho, g) = (vehicle.water_density_kg_m3, vehicle.gravity_m_s2);
+    let mm = |m: f64| m * 1e3;
+    let mpa = |pa: f64| pa * 1e-6;
+    let spec = &req.pressure;
+    let ph = &r.pressure;
+    let m = &ph.material;
     let _ = writeln!(
         s,
-        "\nPressure hull at {} m ({}; tube r_o = {:.2} mm, wall {:.2} mm{}, unsupported length {:.0} mm)",
-        req.depth_m,
-        req.material.name,
-        mm(r.tube.outer_radius_m),
-        mm(r.tube.wall_m),
-        if req.wall_assumed {
-            " — assumed: 6 in schedule 5 pipe; the paper gives none"
+        "\nPressure hull ({})",
+        if req.pressure_from_file {
+            "the file's [pressure_hull], with any command-line overrides".to_string()
         } else {
-            ""
-        },
-        mm(r.tube.unsupported_length_m)
+            "no [pressure_hull] in the file: the default choices of docs/hull.md §6; the paper gives no wall"
+                .to_string()
+        }
     );
-    let mpa = |pa: f64| pa * 1e-6;
     let mut line = |label: &str, value: String| {
         let _ = writeln!(s, "  {label:<26} {value}");
     };
-    line("pressure ρgh", format!("{:.4} MPa", mpa(c.pressure_pa)));
     line(
-        "thin wall: hoop, axial",
+        "material",
         format!(
-            "{:.2}, {:.2} MPa → safety factor {:.2} (yield {:.0} MPa), yield at {:.0} m",
+            "{} (yield {:.0} MPa, E {:.1} GPa, ν {})",
+            m.name,
+            mpa(m.yield_pa),
+            m.youngs_pa * 1e-9,
+            m.poisson
+        ),
+    );
+    let t = &ph.tube;
+    line(
+        "body tube",
+        format!(
+            "r_o {:.2} mm, wall {:.2} mm, D/t {:.1}; unsupported length {:.0} mm (critical {:.0} mm)",
+            mm(t.outer_radius_m),
+            mm(t.wall_m),
+            t.d_over_t(),
+            mm(t.unsupported_length_m),
+            mm(t.critical_length())
+        ),
+    );
+    line(
+        "out-of-roundness",
+        format!(
+            "f0 {}{}, fabrication factor α_fab {}",
+            ph.collapse.ovality,
+            if ph.collapse.ovality < 0.005 {
+                " (below DNV-ST-F101's floor of 0.005)"
+            } else {
+                ""
+            },
+            ph.collapse.fabrication_factor
+        ),
+    );
+    let edge = |e: EdgeSupport| match e {
+        EdgeSupport::Clamped => "clamped",
+        EdgeSupport::SimplySupported => "simply supported",
+    };
+    line(
+        "nose cap",
+        match spec.nose_cap {
+            NoseCapKind::Hemisphere => format!(
+                "hemisphere of r {:.2} mm, wall {:.2} mm (paper §4.4: a spherical nose)",
+                mm(t.outer_radius_m),
+                mm(spec.nose_cap_thickness_m)
+            ),
+            NoseCapKind::Flat(e) => format!(
+                "flat plate, {}, {:.2} mm thick",
+                edge(e),
+                mm(spec.nose_cap_thickness_m)
+            ),
+        },
+    );
+    line(
+        "aft closure",
+        match spec.aft_closure {
+            AftClosureKind::Tail => format!(
+                "the Myring tail carries the pressure, wall {:.2} mm (paper §4.1 checks it)",
+                mm(spec.aft_thickness_m)
+            ),
+            AftClosureKind::Flat(e) => format!(
+                "flat bulkhead, {}, {:.2} mm thick; the tail free-floods",
+                edge(e),
+                mm(spec.aft_thickness_m)
+            ),
+        },
+    );
+    let c = &r.check;
+    line(
+        &format!("at {} m", req.depth_m),
+        format!(
+            "p = ρgh {:.4} MPa; body thin-wall hoop {:.2}, axial {:.2} MPa; Lamé hoop {:.2}, Mises {:.2} MPa",
+            mpa(c.pressure_pa),
             mpa(c.thin_hoop_pa),
             mpa(c.thin_axial_pa),
-            c.safety_thin_hoop,
-            mpa(req.material.yield_pa),
-            c.depth_thin_hoop_m
-        ),
-    );
-    line(
-        "Lamé: hoop, axial, Mises",
-        format!(
-            "{:.2}, {:.2}, {:.2} MPa → safety factor {:.2}, yield at {:.0} m",
             mpa(c.lame_hoop_pa),
-            mpa(c.lame_axial_pa),
-            mpa(c.von_mises_pa),
-            c.safety_von_mises,
-            c.depth_von_mises_m
+            mpa(c.von_mises_pa)
         ),
     );
+    let col = &r.collapse;
     line(
-        "elastic buckling",
+        "collapse terms",
         format!(
-            "{:.3} MPa ({} tube; critical length {:.0} mm) → safety factor {:.2}, buckles at {:.0} m",
-            mpa(c.buckling_pa),
-            if c.long_tube { "long" } else { "short" },
-            mm(r.tube.critical_length()),
-            c.safety_buckling,
-            c.depth_buckling_m
+            "p_el {:.3} MPa (long pipe, D outside) × {:.3} for the length; p_p {:.2} MPa",
+            mpa(col.elastic_long_pa),
+            col.length_factor,
+            mpa(col.plastic_pa)
         ),
     );
-    let wall = |w: Option<f64>| w.map_or("none".into(), |w| format!("{:.2} mm", mm(w)));
+    let p = c.pressure_pa;
     let _ = writeln!(
         s,
-        "  Paper §4.1 (FEA, wall not given): safety factor {} (body) and {} (tail) at 100 m.\n  \
-         Wall our formulas need for {}: thin-wall hoop {}, Lamé von Mises {}, buckling {}.\n  \
-         For the tail's {}: thin-wall hoop {}, von Mises {} (the tail is a curved shell, not a\n  \
-         tube: this is only the body-tube equivalent; the tail itself is not checked here).\n  \
-         A yield safety factor says nothing of buckling, which governs this thin tube.",
+        "\n  {:<13} {:<23} {:>11} {:>8} {:>10}  method",
+        "part",
+        "mode",
+        "limit (MPa)",
+        format!("SF {} m", req.depth_m),
+        "depth (m)"
+    );
+    let gov = r.rating.governing();
+    for mode in &r.rating.modes {
+        let mark = if std::ptr::eq(mode, gov) {
+            "  ← governs"
+        } else if !mode.rated {
+            "  (reference, not rated)"
+        } else {
+            ""
+        };
+        let _ = writeln!(
+            s,
+            "  {:<13} {:<23} {:>11.3} {:>8.2} {:>10.0}  {}{mark}",
+            mode.part.to_string(),
+            mode.mode.to_string(),
+            mpa(mode.limit_pa),
+            mode.limit_pa / p,
+            mode.limit_pa / (rho * g),
+            mode.method
+        );
+    }
+    let depth = r.rating.rated_depth_m(rho, g);
+    let sf = gov.limit_pa / p;
+    let _ = writeln!(
+        s,
+        "  Depth rating: {depth:.0} m, governed by {} {} ({}).\n  \
+         Can it go to {} m? {}: the smallest safety factor there is {sf:.2} ({} {}).",
+        gov.part,
+        gov.mode,
+        gov.method,
+        req.depth_m,
+        if sf >= 1.0 { "yes" } else { "NO" },
+        gov.part,
+        gov.mode
+    );
+    let wall = |w: Option<f64>| w.map_or("none".into(), |w| format!("{:.2} mm", mm(w)));
+    let (tail_vm, body_vm) = r.tail_and_body_stress_per_pa;
+    let _ = writeln!(
+        s,
+        "\n  Paper §4.1 (FEA, wall not given): safety factor {} (body) and {} (tail) at 100 m.\n  \
+         Wall our formulas need for the body's {}: thin-wall hoop {}, Lamé von Mises {}, perfect\n  \
+         buckling {}, collapse with ovality {}. The paper's is a yield factor: at its wall\n  \
+         collapse, not yield, limits the depth.\n  \
+         The tail: by membrane theory its largest von Mises stress is {:.1} p against the body's\n  \
+         {:.1} p for one wall ({:+.0} %): a uniform-wall tail is no weaker than the body, and the tail\n  \
+         wall our analysis needs for the FEA's {} is {}. The FEA's weaker tail points to what\n  \
+         membrane formulas leave out: bending where the tail meets the flange, or a thinner tail.",
         paper::SAFETY_FACTOR_BODY_100M,
         paper::SAFETY_FACTOR_TAIL_100M,
         paper::SAFETY_FACTOR_BODY_100M,
         wall(r.walls_for_body[0]),
         wall(r.walls_for_body[1]),
         wall(r.walls_for_body[2]),
+        wall(r.walls_for_body[3]),
+        tail_vm,
+        body_vm,
+        100.0 * (tail_vm / body_vm - 1.0),
         paper::SAFETY_FACTOR_TAIL_100M,
-        wall(r.walls_for_tail[0]),
-        wall(r.walls_for_tail[1])
+        wall(r.tail_wall_for_tail)
     );
-    s
+}
+
+/// The outline of the hull, top then bottom, as one closed line, and the planform of every
+/// surface whose projection on the view is not edge-on, NaN between the pieces. `side`:
+/// the x–z view (vertical fins show), else the x–y view (wings show).
+fn outline(req: &Request, side: bool) -> (Vec<f64>, Vec<f64>) {
+    let body = req.hull.body();
+    let pts = body.sample(600);
+    let mut x: Vec<f64> = pts.iter().map(|p| p.0).collect();
+    let mut y: Vec<f64> = pts.iter().map(|p| p.1 * 1e3).collect();
+    for p in pts.iter().rev() {
+        x.push(p.0);
+        y.push(-p.1 * 1e3);
+    }
+    for f in &req.surfaces {
+        let phi = f.orientation.roll_rad();
+        let shown = if side { phi.sin() } else { phi.cos() }.abs();
+        if shown < 1e-3 {
+            continue;
+        }
+        let root = |xr: f64| body.radius(xr);
+        let (le0, te0) = (f.leading_edge_at(0.0), f.trailing_edge_at(0.0));
+        let (le1, te1) = (f.leading_edge_at(f.span_m), f.trailing_edge_at(f.span_m));
+        for sign in [1.0, -1.0] {
+            let y_at = |xr: f64, span: f64| sign * (root(xr) + span * shown) * 1e3;
+            x.push(le0);
+            y.push(f64::NAN);
+            for (xx, yy) in [
+                (le0, y_at(le0, 0.0)),
+                (le1, y_at(le0, f.span_m)),
+                (te1, y_at(te0, f.span_m)),
+                (te0, y_at(te0, 0.0)),
+            ] {
+                x.push(xx);
+                y.push(yy);
+            }
+        }
+    }
+    (x, y)
 }
 
 /// profile.csv, report.txt and (with `plots`) profile.png/.svg in `out`.
-pub fn write_outputs(out: &Path, hull: &MyringHull, text: &str, plots: bool) -> anyhow::Result<()> {
+pub fn write_outputs(out: &Path, req: &Request, text: &str, plots: bool) -> anyhow::Result<()> {
+    let hull = &req.hull;
     let pts = hull.body().sample(600);
     let mut table = TimeTable::new(pts.iter().map(|p| p.0).collect());
     table.push_column("r", "mm", pts.iter().map(|p| p.1 * 1e3).collect())?;
@@ -499,23 +818,46 @@ pub fn write_outputs(out: &Path, hull: &MyringHull, text: &str, plots: bool) -> 
     let report = out.join("report.txt");
     std::fs::write(&report, text).with_context(|| format!("cannot write {}", report.display()))?;
     if plots {
-        let figure = Figure {
-            title: format!(
-                "Myring hull profile (paper Table I; n = {}, θ = {:.0}°)",
-                hull.nose_exponent,
-                hull.tail_angle_rad.to_degrees()
-            ),
-            x_label: "axial position x aft of the nose tip (m), on the report's time axis".into(),
+        // One closed outline per view, in its own figure: a single line needs no legend,
+        // so nothing covers the nose.
+        let (xs, side) = outline(req, true);
+        let mut fig_table = TimeTable::new(xs);
+        fig_table.push_column("side", "mm", side)?;
+        let (xp, plan) = outline(req, false);
+        let mut plan_table = TimeTable::new(xp);
+        plan_table.push_column("plan", "mm", plan)?;
+        let title = format!(
+            "Myring hull (paper Table I; n = {}, θ = {:.0}°){}",
+            hull.nose_exponent,
+            hull.tail_angle_rad.to_degrees(),
+            if req.surfaces.is_empty() {
+                String::new()
+            } else {
+                let names: Vec<&str> = req.surfaces.iter().map(|f| f.name.as_str()).collect();
+                format!(" with {}", names.join(", "))
+            }
+        );
+        let x_label = "axial position x aft of the nose tip (m)".to_string();
+        let side_fig = Figure {
+            title: format!("{title}: side view"),
+            x_label: x_label.clone(),
             panels: vec![Panel::new(
-                "radius r (mm)",
-                vec![
-                    Line::solid("r", "hull"),
-                    Line::solid("r_lower", "hull (mirror)"),
-                ],
+                "height z (mm)",
+                vec![Line::solid("side", "side view")],
             )],
         };
-        render_png(&table, &figure, &out.join("profile.png"))?;
-        render_svg(&table, &figure, &out.join("profile.svg"))?;
+        let plan_fig = Figure {
+            title: format!("{title}: plan view"),
+            x_label,
+            panels: vec![Panel::new(
+                "half-width y (mm)",
+                vec![Line::solid("plan", "plan view")],
+            )],
+        };
+        render_png(&fig_table, &side_fig, &out.join("profile.png"))?;
+        render_svg(&fig_table, &side_fig, &out.join("profile.svg"))?;
+        render_png(&plan_table, &plan_fig, &out.join("planform.png"))?;
+        render_svg(&plan_table, &plan_fig, &out.join("planform.svg"))?;
     }
     Ok(())
 }

@@ -19,7 +19,15 @@ fn snap(v: f64) -> f64 {
 
 /// The values `sepiida hull --write` puts in the vehicle file.
 pub fn updates(r: &HullResult, hydrodynamics: bool) -> Vec<Update> {
-    let a = &r.added;
+    let a = &r.added.total;
+    let on = if r.added.surfaces.is_empty() {
+        "the [hull] Myring profile".to_string()
+    } else {
+        format!(
+            "the [hull] Myring profile and {} [[lifting_surface]]",
+            r.added.surfaces.len()
+        )
+    };
     let mut u = vec![
         Update::new(
             "added_mass",
@@ -34,20 +42,25 @@ pub fn updates(r: &HullResult, hydrodynamics: bool) -> Vec<Update> {
             "added_mass",
             "m_f3_kg",
             -a.z_wdot,
-            "−Z_ẇ, strip theory on the [hull] Myring profile",
+            format!("−Z_ẇ, strip theory on {on}"),
         ),
         Update::new(
             "added_mass",
             "j_f2_kg_m2",
             -a.m_qdot,
-            "−M_q̇ about CB, strip theory on the [hull] Myring profile",
+            format!("−M_q̇ about CB, strip theory on {on}"),
         ),
     ];
     if hydrodynamics {
         let e = &r.estimate;
         let k = &e.polynomials;
         let what = format!(
-            "bare-hull estimate (skin friction, body lift, cross-flow), fit |α| ≤ 10°, Re {:.2e}",
+            "estimate (hull: skin friction, body lift, cross-flow{}), fit |α| ≤ 10°, Re {:.2e}",
+            if r.added.surfaces.is_empty() {
+                "; no lifting surfaces"
+            } else {
+                "; lifting surfaces: lift, interference, profile drag"
+            },
             e.reynolds
         );
         for (key, v) in [
@@ -64,7 +77,7 @@ pub fn updates(r: &HullResult, hydrodynamics: bool) -> Vec<Update> {
             "hydrodynamics",
             "k_q",
             snap(e.k_q),
-            "fins and −Z_q̇ at the reference speed (none on a bare hull)",
+            "lifting surfaces' damping and −Z_q̇ at the reference speed (none on a bare hull)",
         ));
     }
     u

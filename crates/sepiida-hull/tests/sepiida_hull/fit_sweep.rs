@@ -90,7 +90,7 @@ fn across_seeds_about_95_percent_fall_within_two_standard_errors() {
 
 #[test]
 fn the_shipped_synthetic_sweep_recovers_its_generating_coefficients() {
-    let text = include_str!("data/synthetic_sweep.csv");
+    let text = include_str!("../data/synthetic_sweep.csv");
     let f = fit(&Sweep::parse(text).unwrap()).unwrap();
     for (i, e) in [f.k_d0, f.k_d, f.k_l0, f.k_alpha, f.k_m0, f.k_m]
         .iter()

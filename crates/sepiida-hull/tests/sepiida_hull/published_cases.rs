@@ -1,4 +1,5 @@
-//! Published and analytic cases the hull formulas must reproduce.
+//! Published and analytic cases of the bare hull and the tube: Roark's long tube, Lamb's
+//! spheroid, the paper's Table III.
 
 use std::f64::consts::PI;
 
