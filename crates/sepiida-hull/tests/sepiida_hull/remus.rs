@@ -144,3 +144,38 @@ fn remus_fins_with_a_constant_tip_radius_as_prestero_wrote_it() {
         ours.m_qdot
     );
 }
+
+#[test]
+fn remus_fins_described_in_a_vehicle_file_give_the_same_added_mass() {
+    // The same two pairs written as a user writes them in `[[lifting_surface]]`.
+    let text = r#"
+[[lifting_surface]]
+name = "stern planes"
+root_chord_mm = 74.0
+tip_chord_mm = 74.0
+span_mm = 85.7
+sweep_deg = 0.0
+root_leading_edge_mm = 1221.0
+orientation = "horizontal"
+section = "NACA0012"
+
+[[lifting_surface]]
+name = "rudders"
+root_chord_mm = 74.0
+tip_chord_mm = 74.0
+span_mm = 85.7
+sweep_deg = 0.0
+root_leading_edge_mm = 1221.0
+orientation = "vertical"
+thickness_ratio = 0.12
+"#;
+    let h = remus_hull();
+    let read = sepiida_hull::vehicle_sections::parse(text, &h).unwrap();
+    let body = h.body();
+    let cb = BodyProperties::of(&body).centre_of_buoyancy_m;
+    let from_file = AddedMass::strip_theory(&body, &read.surfaces, cb, RHO);
+    let direct = AddedMass::strip_theory(&body, &fins(), cb, RHO);
+    close(from_file.z_wdot, direct.z_wdot, 1e-9, "Z_ẇ");
+    close(from_file.n_rdot, direct.n_rdot, 1e-9, "N_ṙ");
+    close(from_file.z_wdot, -35.5, 0.02, "Z_ẇ from the file");
+}
