@@ -4,41 +4,16 @@
 //! cannot know is which file the text came from, so every error here is wrapped in
 //! "vehicle file <path>" or "scenario file <path>".
 
-use std::fs;
 use std::path::Path;
 
 use anyhow::Context;
-use sepiida_model::{PAPER_VEHICLE_TOML, Vehicle};
+use sepiida_model::Vehicle;
 use sepiida_sim::{Scenario, paper_scenarios};
 
 use crate::failure::{Classify, Failure};
-
-/// Where an input came from, for the summary and for error messages.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Origin(pub String);
-
-impl std::fmt::Display for Origin {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-/// The vehicle in `path`, or the built-in paper vehicle when there is none.
-pub fn load_vehicle(path: Option<&Path>) -> Result<(Vehicle, Origin), Failure> {
-    let Some(path) = path else {
-        let origin = Origin("built-in paper vehicle, vehicles/sepiida.toml".into());
-        let vehicle = Vehicle::from_toml_str(PAPER_VEHICLE_TOML)
-            .with_context(|| origin.0.clone())
-            .run_failed()?; // not the user's input: a broken build
-        return Ok((vehicle, origin));
-    };
-    let what = format!("vehicle file {}", path.display());
-    let text = read(path).with_context(|| what.clone()).bad_input()?;
-    let vehicle = Vehicle::from_toml_str(&text)
-        .with_context(|| what.clone())
-        .bad_input()?;
-    Ok((vehicle, Origin(path.display().to_string())))
-}
+// The vehicle loader is the onboard program's too; one copy, in the onboard crate.
+use sepiida_onboard::vehicle_file::read;
+pub use sepiida_onboard::vehicle_file::{Origin, load_vehicle};
 
 /// The scenario in `path`, validated against `vehicle`: the file when there is one, else
 /// the built-in paper scenario of that name (`fig18-mass-steps` or
@@ -108,8 +83,4 @@ fn load_builtin(file: &str, text: &str, vehicle: &Vehicle) -> Result<(Scenario, 
         .with_context(|| format!("{origin} on vehicle {}", vehicle.name))
         .bad_input()?;
     Ok((scenario, origin))
-}
-
-fn read(path: &Path) -> anyhow::Result<String> {
-    fs::read_to_string(path).context("cannot read the file")
 }

@@ -6,12 +6,10 @@
 //! maps it to an exit status.
 
 mod failure;
-mod fly;
 mod gcs;
 mod hull;
 mod inputs;
 mod output;
-mod params_file;
 mod scenarios;
 mod simulate;
 mod sitl;
@@ -92,8 +90,8 @@ enum Command {
     /// Prints `listening on ADDR` once bound, and a summary at exit (cycles, host overruns,
     /// cycle times, link counters, the log and its record count). Serves /logs/* (the log
     /// being written too: its closed chunks) and /mission.toml over MAVLink FTP.
-    #[command(after_help = fly::EXIT_STATUS_HELP)]
-    Fly(fly::FlyArgs),
+    #[command(after_help = sepiida_onboard::EXIT_STATUS_HELP)]
+    Fly(sepiida_onboard::FlyArgs),
     /// Ground station: status, live view, parameters, mission, logs and signing keys of a
     /// vehicle running `sepiida fly`, over MAVLink.
     #[command(after_help = gcs::EXIT_STATUS_HELP)]
@@ -151,19 +149,10 @@ fn main() -> ExitCode {
         Command::Sitl(a) => sitl::run(a),
         Command::Params(a) => sitl::params_cmd::run(a),
         Command::Mission(a) => sitl::mission_cmd::run(a),
-        Command::Fly(a) => fly::run(a),
+        Command::Fly(a) => sepiida_onboard::run(a),
         Command::Gcs(a) => gcs::run(a),
     };
-    match result {
-        Ok(code) => code,
-        Err(failure) => {
-            // `{:#}` prints the causes after the context ("vehicle file X: <why>"); a TOML
-            // parser message ends in a newline of its own, which would leave a blank line.
-            let message = format!("{:#}", failure.error());
-            eprintln!("error: {}", message.trim_end());
-            failure.exit_code()
-        }
-    }
+    failure::report_exit(result)
 }
 
 #[cfg(test)]

@@ -6,7 +6,6 @@
 //! `sepiida mission check`.
 
 mod analysis;
-pub(crate) mod flight_log;
 pub mod mission_cmd;
 mod pacing;
 pub mod params_cmd;
@@ -30,9 +29,9 @@ use sepiida_sim::sitl::{FaultAt, Sitl, SitlConfig, SitlEnd};
 
 use crate::failure::{Classify, Failure};
 use crate::inputs::load_vehicle;
-use crate::params_file;
 use analysis::Row;
 use flight_log::FlightLog;
+use sepiida_onboard::{flight_log, params_file};
 use setup::ParamSet;
 
 /// Exit statuses of `sitl`, which adds one for a mission that did not complete.

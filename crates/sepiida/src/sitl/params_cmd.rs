@@ -9,7 +9,7 @@ use clap::{Args, Subcommand};
 use sepiida_fsw::params::{ParamKind, ParamSpec, Registry, SPECS};
 
 use crate::failure::{Classify, Failure};
-use crate::params_file;
+use sepiida_onboard::params_file;
 
 #[derive(Debug, Args)]
 pub struct ParamsArgs {

@@ -11,7 +11,7 @@ use sepiida_fsw::params::Registry;
 use sepiida_model::Vehicle;
 
 use crate::failure::{Classify, Failure};
-use crate::params_file;
+use sepiida_onboard::params_file;
 
 /// One `--param NAME=VALUE`.
 #[derive(Debug, Clone, PartialEq)]

@@ -1,4 +1,4 @@
-//! The SITL flight log: `flight.mcap`, with the flight software's records as the vehicle
+//! The flight log of `sepiida sitl` and of the onboard program: `flight.mcap`, with the flight software's records as the vehicle
 //! would log them (`cycle`), the plant's true state beside them (`truth`, which only a
 //! simulation has), and every event on its own (`event`), so that a tool can list the
 //! events without reading every cycle.
@@ -31,17 +31,18 @@ struct TruthRecord {
 /// One event, with when and in which step it happened. A bare `Event` is not always a JSON
 /// object (`"Surfaced"`), and MCAP JSON messages must be.
 #[derive(Debug, Serialize)]
-pub(crate) struct EventRecord<'a> {
-    pub(crate) t_s: f64,
-    pub(crate) step: Option<usize>,
+struct EventRecord<'a> {
+    t_s: f64,
+    step: Option<usize>,
     /// The variant's name, for filtering (`Abort`, `Warning`, `Mission`, …).
-    pub(crate) kind: &'static str,
+    kind: &'static str,
     /// For an abort, the reason's stable code (`LEAK`, …).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub(crate) reason: Option<&'static str>,
-    pub(crate) event: &'a Event,
+    reason: Option<&'static str>,
+    event: &'a Event,
 }
 
+/// The variant's name, for filtering (`Abort`, `Warning`, …).
 pub fn event_kind(e: &Event) -> &'static str {
     match e {
         Event::Mission(_) => "Mission",
@@ -56,7 +57,7 @@ pub fn event_kind(e: &Event) -> &'static str {
 
 /// Write each event of a cycle as its own `event` message (easy to filter in Foxglove or
 /// `mcap cat`), with the abort code lifted out. Shared by `sepiida sitl` and `sepiida fly`.
-pub(crate) fn write_events(
+pub fn write_events(
     writer: &mut FlightLogWriter<File>,
     channel: ChannelId,
     ns: u64,

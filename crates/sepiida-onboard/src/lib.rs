@@ -1,32 +1,58 @@
-//! `sepiida fly`: the onboard process. The flight software at LOOP_HZ against the simulated
-//! plant in real time (`--sim`) or the vehicle's drivers (`--hardware FILE`), the MAVLink
-//! link on UDP, and the flight log.
+//! The onboard program of the Sepiida glider: the flight software at LOOP_HZ against the
+//! simulated vehicle in real time (`--sim`) or the vehicle's drivers (`--hardware FILE`),
+//! the MAVLink link on UDP, and the flight log.
+//!
+//! One flight software (`sepiida-fsw`), three hosts: the lockstep SITL in `sepiida-sim`
+//! (tests, `sepiida sitl`), and the two real-time hosts here, the simulated vehicle (a
+//! ground-station rehearsal) and the Raspberry Pi. This crate depends only on what flies,
+//! so that the vehicle build (`cargo build --release -p sepiida-onboard`) compiles no
+//! plotting, hull design or report code. The `sepiida-onboard` binary is [`run`] behind
+//! [`FlyArgs`]; `sepiida fly` in the command line reaches the same function.
 //!
 //! Threads, and why:
-//! - the control loop ([`control`]) runs on the main thread and does nothing else: the
+//! - the control loop (`control`) runs on the main thread and does nothing else: the
 //!   drivers share their ADC through `Rc<RefCell>` (single-threaded by design), and the
 //!   thread that self-tests the hardware is the one that flies it;
-//! - a receiver thread ([`net`]) only moves datagrams from the socket into a bounded queue,
+//! - a receiver thread (`net`) only moves datagrams from the socket into a bounded queue,
 //!   dropping and counting when it is full, so a flood costs the loop at most its link
 //!   budget;
-//! - a storage thread ([`data_dir`]) does the fsyncs (parameters after every accepted
+//! - a storage thread (`data_dir`) does the fsyncs (parameters after every accepted
 //!   PARAM_SET, the signature timestamp every 10 s), which on an SD card can take longer
 //!   than a control period.
 //!
 //! The log (MCAP, flushed every second of log time) and the FTP file service are on the
 //! loop's thread: neither syncs, and serving the log between writes is what makes a live
-//! download end on a record boundary ([`files`]).
+//! download end on a record boundary (`files`).
+//!
+//! ```no_run
+//! use clap::Parser;
+//! use sepiida_onboard::{FlyArgs, report_exit};
+//!
+//! #[derive(Parser)]
+//! struct Cli {
+//!     #[command(flatten)]
+//!     fly: FlyArgs,
+//! }
+//! let cli = Cli::parse_from(["sepiida-onboard", "--sim", "--duration", "5"]);
+//! let status = report_exit(sepiida_onboard::run(cli.fly));
+//! ```
+
+#![warn(missing_docs)]
 
 mod control;
 mod data_dir;
+pub mod failure;
 mod files;
+pub mod flight_log;
 #[cfg(test)]
 mod live_tests;
 mod net;
+pub mod params_file;
 mod plant;
 mod preflight;
 mod signal;
 mod summary;
+pub mod vehicle_file;
 
 use std::collections::BTreeMap;
 use std::io::Write as _;
@@ -45,14 +71,12 @@ use sepiida_link::{
 };
 use sepiida_sim::sitl::{Sitl, SitlConfig};
 
-use crate::failure::{Classify, Failure};
-use crate::inputs::load_vehicle;
-use crate::params_file;
-use crate::sitl::flight_log;
+pub use crate::failure::{Classify, Failure, report_exit};
+use crate::vehicle_file::load_vehicle;
 use data_dir::{DataDir, Storage};
 use plant::{HardwarePlant, Plant, SimPlant};
 
-/// Exit statuses of `fly`.
+/// Exit statuses of `fly` (and of the `sepiida-onboard` binary).
 pub const EXIT_STATUS_HELP: &str = "\
 Exit status:
   0  the flight ran to --duration, or was stopped by SIGINT/SIGTERM
@@ -65,6 +89,7 @@ const DEFAULT_DEPTH_M: f64 = 3.0;
 
 #[derive(Debug, Args)]
 #[command(group(ArgGroup::new("plant").required(true).args(["sim", "hardware"])))]
+/// The onboard program's command line (`sepiida fly`, `sepiida-onboard`).
 pub struct FlyArgs {
     /// Fly the simulated vehicle in real time (a ground-station rehearsal, CI).
     #[arg(long)]
@@ -104,6 +129,8 @@ pub struct FlyArgs {
     seed: Option<u64>,
 }
 
+/// Check every input, bind the socket, fly until `--duration` ends or a signal asks, and
+/// print the summary.
 pub fn run(a: FlyArgs) -> Result<ExitCode, Failure> {
     // Every input is checked before the socket is bound or a log is created.
     let (vehicle, vehicle_origin) = load_vehicle(a.vehicle.as_deref())?;

@@ -18,7 +18,7 @@ use sepiida_fsw::{CycleRecord, FlightSoftware};
 use sepiida_log::{ChannelId, FlightLogWriter, LogError, LogMeta, WriterOptions};
 use sepiida_sim::sitl::Sitl;
 
-use crate::sitl::flight_log::{FlightLog, write_events};
+use crate::flight_log::{FlightLog, write_events};
 
 /// The flight software and what it flies.
 pub trait Plant {

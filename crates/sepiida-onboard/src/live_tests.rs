@@ -87,7 +87,7 @@ fn fly_for(root: PathBuf, duration: Duration) -> (SocketAddr, std::thread::JoinH
         let dir = DataDir::open(&root).unwrap();
         let vehicle = Vehicle::from_toml_str(PAPER_VEHICLE_TOML).unwrap();
         let sitl = Sitl::new(SitlConfig::idle(vehicle, Registry::default(), 3.0));
-        let meta = crate::sitl::flight_log::meta("Sepiida", Default::default());
+        let meta = crate::flight_log::meta("Sepiida", Default::default());
         let log_path = dir.log_path(dir.next_log_number().unwrap());
         let mut plant = SimPlant::new(sitl, &log_path, &meta).unwrap();
         let mut net = Net::bind("127.0.0.1:0".parse().unwrap()).unwrap();

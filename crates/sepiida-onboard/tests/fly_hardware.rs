@@ -1,13 +1,13 @@
-//! `sepiida fly --hardware` on a machine that is not the vehicle: every way it can refuse
-//! to start is a clean exit with status 2 and a message naming what is wrong, before a
-//! socket is bound or a log created. (The self-test on mocked buses is a unit test of the
-//! binary, `fly::preflight`, since it needs the drivers' generic buses.)
+//! `sepiida-onboard --hardware` (= `sepiida fly --hardware`) on a machine that is not the
+//! vehicle: every way it can refuse to start is a clean exit with status 2 and a message
+//! naming what is wrong, before a socket is bound or a log created. (The self-test on mocked buses is a unit test of the
+//! onboard library, `preflight`, since it needs the drivers' generic buses.)
 
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-const BIN: &str = env!("CARGO_BIN_EXE_sepiida");
+const BIN: &str = env!("CARGO_BIN_EXE_sepiida-onboard");
 
 fn repo(path: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -24,13 +24,12 @@ fn scratch(name: &str) -> PathBuf {
 
 fn fly(dir: &Path, args: &[&str]) -> Output {
     Command::new(BIN)
-        .arg("fly")
         .args(args)
         .arg("--data-dir")
         .arg(dir.join("data"))
         .args(["--listen", "127.0.0.1:0", "--duration", "1"])
         .output()
-        .expect("sepiida runs")
+        .expect("sepiida-onboard runs")
 }
 
 fn text(o: &Output) -> (String, String) {
