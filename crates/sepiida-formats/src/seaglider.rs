@@ -1,0 +1,1 @@
+//! Seaglider basestation per-dive NetCDF-4 files: not written yet (next commit).
