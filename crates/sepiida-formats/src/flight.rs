@@ -21,11 +21,18 @@
 //! The basestation's per-dive file carries the CTD on its own time axis (`ctd_time`,
 //! `ctd_pressure` dbar, `temperature`, `conductivity`, `salinity`) and the engineering data on
 //! another (`time`, `eng_pitchAng` deg, `eng_vbdCC` cc: positive = buoyant). Engineering values
-//! are interpolated linearly in time at each CTD sample; see [`FlightRecord::from_seaglider`].
+//! are interpolated linearly in time at each CTD sample (NaN outside their span). Practical
+//! salinity is the basestation's `salinity` (corrected for the unpumped cell's thermal lag,
+//! which PSS-78 on the stored `conductivity` and `temperature` cannot redo: that differs by
+//! ~0.07 on the test dives); where the file has none it is computed from `conductivity`.
+//! Density is computed here with the same TEOS-10 code as for a Slocum: the basestation's
+//! `density` / `density_insitu` in the test files lack the pressure term (they differ from
+//! the in-situ density by ~0.004 kg/m³ per dbar) and are not used.
 
 use std::path::Path;
 
 use crate::error::{FormatError, Result};
+use crate::seaglider::SeagliderDive;
 use crate::seawater;
 use crate::slocum::{DbdFile, Mission, Samples, Updates, nmea_to_degrees};
 
@@ -351,6 +358,81 @@ impl FlightRecord {
                 ),
             });
         }
+        Ok(Self::from_rows(source, rows))
+    }
+}
+
+impl FlightRecord {
+    /// Builds the record from a Seaglider basestation dive file (see the module notes).
+    pub fn from_seaglider(dive: &SeagliderDive) -> Result<FlightRecord> {
+        let v = |n: &str| dive.variable(n).map(|v| v.values);
+        let ctd_t = v("ctd_time")?;
+        let p_dbar = v("ctd_pressure")?;
+        let temp = v("temperature")?;
+        let cond = v("conductivity")?;
+        let eng_t = v("time")?;
+        let pitch_deg = v("eng_pitchAng")?;
+        let vbd_cc = v("eng_vbdCC")?;
+        let (lat, lon) = (v("latitude").ok(), v("longitude").ok());
+        let salinity = v("salinity").ok().filter(|s| s.len() == ctd_t.len());
+        let n = ctd_t.len();
+        for (name, len) in [
+            ("ctd_pressure", p_dbar.len()),
+            ("temperature", temp.len()),
+            ("conductivity", cond.len()),
+        ] {
+            if len != n {
+                return Err(FormatError::Inconsistent {
+                    what: format!(
+                        "{}: {name} has {len} values, ctd_time {n}",
+                        dive.path().display()
+                    ),
+                });
+            }
+        }
+        if pitch_deg.len() != eng_t.len() || vbd_cc.len() != eng_t.len() {
+            return Err(FormatError::Inconsistent {
+                what: format!(
+                    "{}: eng_pitchAng ({}) / eng_vbdCC ({}) not on the `time` axis ({})",
+                    dive.path().display(),
+                    pitch_deg.len(),
+                    vbd_cc.len(),
+                    eng_t.len()
+                ),
+            });
+        }
+        let (pt, pv) = clean(&eng_t, &pitch_deg, |_| true);
+        let (bt, bv) = clean(&eng_t, &vbd_cc, |_| true);
+        let on_ctd = |x: &Option<Vec<f64>>, i: usize| {
+            x.as_ref()
+                .and_then(|x| x.get(i))
+                .copied()
+                .unwrap_or(f64::NAN)
+        };
+        let mut rows = Vec::with_capacity(n);
+        for i in 0..n {
+            let t = ctd_t[i];
+            let sp = match &salinity {
+                Some(s) => s[i],
+                None => seawater::practical_salinity(cond[i], temp[i], p_dbar[i]),
+            };
+            rows.push([
+                t,
+                p_dbar[i] * 1e4,
+                interp(&pt, &pv, t).to_radians(),
+                interp(&bt, &bv, t) * 1e-6,
+                temp[i],
+                cond[i],
+                sp,
+                seawater::density(sp, temp[i], p_dbar[i]),
+                on_ctd(&lat, i),
+                on_ctd(&lon, i),
+            ]);
+        }
+        let source = dive.path().file_name().map_or_else(
+            || dive.path().display().to_string(),
+            |n| n.to_string_lossy().into_owned(),
+        );
         Ok(Self::from_rows(source, rows))
     }
 }
