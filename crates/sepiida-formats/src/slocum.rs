@@ -409,13 +409,45 @@ fn decompress_frames(path: &Path, raw: &[u8]) -> Result<Vec<u8>> {
 
 const LABEL: &[u8] = b"dbd_label:";
 
-/// Reads a file from disk, decompressing it if it is a compressed Slocum file (recognised by
-/// its bytes: an uncompressed file starts with `dbd_label:`, a compressed one with a frame).
+/// Whether `raw` looks like a compressed file whose text starts with `text`: the first frame's
+/// first LZ4 sequence is a run of literals (token high nibble, extended by 255-bytes) that
+/// begins with `text`, or with as much of it as the run holds. This tells a compressed Slocum
+/// file (even a truncated one) from any other file before decoding.
+fn first_literals_start_with(raw: &[u8], text: &[u8]) -> bool {
+    let Some(&token) = raw.get(2) else {
+        return false;
+    };
+    let mut len = usize::from(token >> 4);
+    let mut pos = 3;
+    if len == 15 {
+        loop {
+            let Some(&b) = raw.get(pos) else {
+                return false;
+            };
+            pos += 1;
+            len += usize::from(b);
+            if b != 255 {
+                break;
+            }
+        }
+    }
+    let n = len.min(text.len());
+    n > 0 && raw.get(pos..pos + n) == Some(&text[..n])
+}
+
+/// Reads a file from disk; see [`unpack`].
 fn load(path: &Path) -> Result<(Vec<u8>, bool)> {
     let raw = fs::read(path).map_err(|source| FormatError::Io {
         path: path.to_path_buf(),
         source,
     })?;
+    unpack(path, raw)
+}
+
+/// Decompresses the file's bytes if it is a compressed Slocum file (recognised by its bytes:
+/// an uncompressed file starts with `dbd_label:`, a compressed one with a frame whose first
+/// literals are that label).
+fn unpack(path: &Path, raw: Vec<u8>) -> Result<(Vec<u8>, bool)> {
     if raw.is_empty() {
         return Err(FormatError::Truncated {
             path: path.to_path_buf(),
@@ -427,17 +459,16 @@ fn load(path: &Path) -> Result<(Vec<u8>, bool)> {
     if raw.starts_with(LABEL) {
         return Ok((raw, false));
     }
-    let bytes = decompress_frames(path, &raw)?;
-    if !bytes.starts_with(LABEL) {
+    if !first_literals_start_with(&raw, LABEL) {
         return Err(FormatError::Corrupt {
             path: path.to_path_buf(),
             offset: 0,
             stream: "",
-            expected: "`dbd_label:` (a Slocum binary file) or an LZ4 frame decompressing to it"
-                .into(),
+            expected: "`dbd_label:` (a Slocum binary file) or an LZ4 frame whose text starts with it (a compressed one)".into(),
             found: format!("{:?}", String::from_utf8_lossy(&raw[..raw.len().min(16)])),
         });
     }
+    let bytes = decompress_frames(path, &raw)?;
     Ok((bytes, true))
 }
 
@@ -680,13 +711,16 @@ impl DbdFile {
         Self::from_bytes(path, data, compressed, cache_dir.as_ref())
     }
 
-    /// Parses a file already in memory (uncompressed bytes). `path` is used in messages only.
-    pub fn from_uncompressed(
+    /// Parses a file already in memory (its bytes as on disk, plain or compressed). `path` is
+    /// used in messages only.
+    pub fn from_file_bytes(
         path: impl AsRef<Path>,
-        data: Vec<u8>,
+        raw: Vec<u8>,
         cache_dir: impl AsRef<Path>,
     ) -> Result<DbdFile> {
-        Self::from_bytes(path.as_ref(), data, false, cache_dir.as_ref())
+        let path = path.as_ref();
+        let (data, compressed) = unpack(path, raw)?;
+        Self::from_bytes(path, data, compressed, cache_dir.as_ref())
     }
 
     fn from_bytes(
@@ -1044,8 +1078,16 @@ pub fn read_cache(path: &Path, expected_sensors: usize) -> Result<Vec<Sensor>> {
     })?;
     let (bytes, compressed) = if raw.starts_with(b"s:") {
         (raw, false)
-    } else {
+    } else if first_literals_start_with(&raw, b"s:") {
         (decompress_frames(path, &raw)?, true)
+    } else {
+        return Err(FormatError::Corrupt {
+            path: path.to_path_buf(),
+            offset: 0,
+            stream: "",
+            expected: "sensor lines `s: …` (a .cac cache) or LZ4 frames of them (a .ccc)".into(),
+            found: format!("{:?}", String::from_utf8_lossy(&raw[..raw.len().min(16)])),
+        });
     };
     let s = Stream {
         path,
