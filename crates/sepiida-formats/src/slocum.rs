@@ -1118,7 +1118,7 @@ impl Mission {
 
     /// Orders already opened files by time. All must be flight-computer files or all science
     /// files.
-    pub fn from_files(mut files: Vec<DbdFile>) -> Result<Mission> {
+    pub fn from_files(files: Vec<DbdFile>) -> Result<Mission> {
         if let Some(first) = files.first() {
             let science = first.header.kind.is_science();
             if let Some(other) = files.iter().find(|f| f.header.kind.is_science() != science) {
@@ -1133,12 +1133,15 @@ impl Mission {
                 });
             }
         }
-        files.sort_by(|a, b| {
-            let ta = a.time_range().map_or(f64::INFINITY, |r| r.0);
-            let tb = b.time_range().map_or(f64::INFINITY, |r| r.0);
-            ta.total_cmp(&tb)
-        });
-        Ok(Mission { files })
+        // each file's first time, read once
+        let mut keyed: Vec<(f64, DbdFile)> = files
+            .into_iter()
+            .map(|f| (f.time_range().map_or(f64::INFINITY, |r| r.0), f))
+            .collect();
+        keyed.sort_by(|a, b| a.0.total_cmp(&b.0));
+        Ok(Mission {
+            files: keyed.into_iter().map(|(_, f)| f).collect(),
+        })
     }
 
     /// The files in time order.
