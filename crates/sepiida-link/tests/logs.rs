@@ -131,9 +131,20 @@ fn download_resumes_after_a_dropped_link_and_the_bytes_are_identical() {
         .run(&mut FtpDownload::resume(t, path, partial, retry))
         .unwrap();
     assert_eq!(whole, log, "bytes identical");
-    // It did resume: far fewer replies than a download from zero would need.
-    let chunks_left = (log.len() - have).div_ceil(239) as u32;
-    assert!(replies.get() - sent < chunks_left + chunks_left / 5 + 10);
+    // It did resume: fewer replies than a download from zero needs on the same lossy link
+    // (each lost chunk costs the rest of its burst, which is asked for again).
+    let resumed = replies.get() - sent;
+    let before = replies.get();
+    let fresh = b.run(&mut FtpDownload::new(t, path, retry)).unwrap();
+    assert_eq!(fresh, log);
+    let from_zero = replies.get() - before;
+    assert!(
+        u64::from(resumed) * (log.len() as u64)
+            < u64::from(from_zero) * (log.len() - have) as u64 * 2,
+        "resumed with {resumed} replies, {from_zero} from zero ({have} of {} bytes held)",
+        log.len()
+    );
+    assert!(resumed < from_zero, "{resumed} vs {from_zero}");
 
     let contents = read_log(&whole).unwrap();
     assert!(contents.is_complete());

@@ -2,15 +2,23 @@
 //! LOOP_HZ.
 //!
 //! Each cycle, in this order: the link (datagrams still queued, through
-//! [`VehicleLink::receive`]), a parameter save if the link changed one, the flight
-//! software's step, telemetry, and the cycle's log record. Between cycles, instead of
-//! sleeping through the wait, the loop answers datagrams as they arrive, so a ground
-//! station's request is answered within a millisecond rather than at the next cycle (an FTP
-//! download is one request per reply: at one reply per cycle a log would come down at
-//! 12 kB/s, slower than it grows). All link work of one period shares one budget,
-//! [`BUDGET_DATAGRAMS`] or [`BUDGET_TIME`], whichever ends first, so a flood costs the loop a
-//! bounded slice of each period and the rest waits in the queue (and, past it, is dropped
-//! by the receiver and counted). Waiting stops [`GUARD`] before the deadline.
+//! [`VehicleLink::receive_from`]), a parameter save if the link changed one, the flight
+//! software's step, telemetry, the link's streams, the cycle's log record, and the
+//! signature timestamp when it is due to be saved. Between cycles, instead of sleeping
+//! through the wait, the loop answers datagrams as they arrive, so a ground station's
+//! request is answered within a millisecond rather than at the next cycle (an FTP download
+//! is one request per reply: at one reply per cycle a log would come down at 12 kB/s,
+//! slower than it grows).
+//!
+//! The work is bounded at three levels, so that no input, however packed, costs the loop a
+//! deadline: the link examines at most a fixed number of frames per datagram and per second
+//! ([`sepiida_link::LinkBudget`]: one 4 KiB datagram packed with 290 requests costs 32
+//! frames' work, and the rest is dropped unread and counted); its answers that take many
+//! frames are streams sent at a bounded rate to the requester only; and all link work of
+//! one period shares one budget, [`BUDGET_DATAGRAMS`] or [`BUDGET_TIME`], whichever ends
+//! first, with the rest waiting in the queue (and, past it, dropped by the receiver and
+//! counted; a datagram that waited longer than [`MAX_QUEUE_AGE`] is dropped unread). Waiting
+//! stops [`GUARD`] before the deadline.
 //!
 //! A cycle that starts more than one period late is a host overrun: the deadlines it
 //! missed are skipped and counted, never made up by running cycles back to back (a burst
@@ -26,11 +34,11 @@ use std::time::{Duration, Instant};
 
 use sepiida_fsw::params::Registry;
 use sepiida_fsw::{CycleRecord, Event};
-use sepiida_link::VehicleLink;
+use sepiida_link::{GliderMode, VehicleLink};
 
 use super::data_dir::Storage;
 use super::files::ServedFiles;
-use super::net::{Datagram, Net, Peers};
+use super::net::{Datagram, MAX_QUEUE_AGE, Net, Peers};
 use super::plant::Plant;
 use super::signal;
 
@@ -39,16 +47,15 @@ use super::signal;
 pub const BUDGET_DATAGRAMS: usize = 2000;
 /// Time spent on the link per cycle at most: a quarter of the 20 ms period.
 pub const BUDGET_TIME: Duration = Duration::from_millis(5);
-/// How often the signature timestamp is persisted (the link's resume step is 60 s: saving
-/// six times as often leaves margin for a slow card).
-pub const TIMESTAMP_EVERY: Duration = Duration::from_secs(10);
-
 /// What the loop is given besides the plant.
 pub struct Wiring<'a> {
-    pub link: &'a mut VehicleLink,
+    pub link: &'a mut VehicleLink<SocketAddr>,
     pub files: &'a mut ServedFiles,
     pub net: &'a mut Net,
     pub peers: Peers,
+    /// Whether a peer that sent only unsigned frames gets telemetry (false with
+    /// `--signed-only`).
+    pub unsigned_peers: bool,
     pub storage: &'a Storage,
     /// Stop after this much wall time (None: until a signal).
     pub duration: Option<Duration>,
@@ -80,6 +87,12 @@ pub struct LoopReport {
     pub last: Option<CycleRecord>,
     pub peers_at_end: usize,
     pub peers_evicted: u64,
+    /// Newcomers the full peer table did not take.
+    pub peers_refused: u64,
+    /// Datagrams dropped unread because they had waited longer than MAX_QUEUE_AGE.
+    pub stale_datagrams: u64,
+    /// Frames the link's streams sent (parameter lists, downloads).
+    pub stream_frames: u64,
     /// The plant failed (the simulation could not be integrated): the loop stopped.
     pub failure: Option<anyhow::Error>,
     /// Stopped by SIGINT/SIGTERM rather than --duration.
@@ -112,40 +125,72 @@ impl Budget {
 
 /// The link side of the loop: what handling one datagram needs.
 struct LinkSide<'a> {
-    link: &'a mut VehicleLink,
+    link: &'a mut VehicleLink<SocketAddr>,
     files: &'a mut ServedFiles,
     net: &'a mut Net,
     peers: Peers,
+    unsigned_peers: bool,
     out: Vec<Vec<u8>>,
+    streamed: Vec<(SocketAddr, Vec<u8>)>,
     to: Vec<SocketAddr>,
+    stale: u64,
+    stream_frames: u64,
 }
 
 impl LinkSide<'_> {
-    /// Decode and act on one datagram, send the replies, and count its cost in `budget`.
-    fn handle<P: Plant>(&mut self, plant: &mut P, (datagram, from): Datagram, budget: &mut Budget) {
+    /// Decode and act on one datagram, send the replies to its sender, run the streams,
+    /// and count the cost in `budget`.
+    fn handle<P: Plant>(&mut self, plant: &mut P, d: Datagram, budget: &mut Budget) {
         let t0 = Instant::now();
-        let before = self.link.stats().frames_in;
+        budget.datagrams += 1;
+        if t0.saturating_duration_since(d.at) > MAX_QUEUE_AGE {
+            // Its sender has asked again by now; answering the backlog of a flood would
+            // only keep the flood going after it stopped.
+            self.stale += 1;
+            budget.time += t0.elapsed();
+            return;
+        }
         self.out.clear();
         let now_s = plant.now_s();
-        self.link.receive(
+        let received = self.link.receive_from(
             now_s,
-            &datagram,
+            d.from,
+            &d.bytes,
             plant.flight_software(),
             self.files,
             &mut self.out,
         );
         let now = Instant::now();
-        if self.link.stats().frames_in > before {
-            self.peers.heard(from, now);
+        // A key holder whose frame was refused for its time is a signed peer too: it gets the
+        // vehicle's time from the telemetry.
+        let signed = received.signed || received.key_holder;
+        if (received.frames > 0 || received.key_holder) && (signed || self.unsigned_peers) {
+            self.peers.heard(d.from, now, signed);
         }
-        if !self.out.is_empty() {
-            self.peers.destinations(now, &mut self.to);
-            self.net.send(&self.out, &self.to);
+        for reply in &self.out {
+            self.net.send_to(reply, d.from);
         }
-        budget.datagrams += 1;
+        self.stream(plant);
         budget.time += t0.elapsed();
     }
 
+    /// Send what the link's streams have due, each frame to the peer that asked for it.
+    fn stream<P: Plant>(&mut self, plant: &mut P) {
+        self.streamed.clear();
+        let now_s = plant.now_s();
+        self.link.poll(
+            now_s,
+            plant.flight_software(),
+            self.files,
+            &mut self.streamed,
+        );
+        self.stream_frames += self.streamed.len() as u64;
+        for (to, frame) in &self.streamed {
+            self.net.send_to(frame, *to);
+        }
+    }
+
+    /// Telemetry: to the configured ground station and every peer in the table.
     fn send(&mut self, datagrams: &[Vec<u8>]) {
         if !datagrams.is_empty() {
             self.peers.destinations(Instant::now(), &mut self.to);
@@ -165,6 +210,7 @@ pub fn run<P: Plant>(plant: &mut P, w: Wiring<'_>) -> LoopReport {
         files,
         net,
         peers,
+        unsigned_peers,
         storage,
         duration,
     } = w;
@@ -173,8 +219,12 @@ pub fn run<P: Plant>(plant: &mut P, w: Wiring<'_>) -> LoopReport {
         files,
         net,
         peers,
+        unsigned_peers,
         out: Vec::with_capacity(64),
+        streamed: Vec::with_capacity(64),
         to: Vec::with_capacity(9),
+        stale: 0,
+        stream_frames: 0,
     };
     let mut r = LoopReport {
         // Every other thread is started by now, so none inherits the priority.
@@ -187,8 +237,6 @@ pub fn run<P: Plant>(plant: &mut P, w: Wiring<'_>) -> LoopReport {
     let mut deadline = start;
     let mut budget = Budget::default();
     let mut saved_params: Registry = plant.flight_software().params().clone();
-    let mut last_timestamp_save = start;
-    let mut saved_timestamp = side.link.signature_timestamp();
     let mut telemetry: Vec<Vec<u8>> = Vec::with_capacity(64);
 
     loop {
@@ -270,19 +318,16 @@ pub fn run<P: Plant>(plant: &mut P, w: Wiring<'_>) -> LoopReport {
             }
         }
         telemetry.clear();
-        side.link.telemetry(rec.t_s, &rec, &mut telemetry);
+        let mode = GliderMode::of(plant.flight_software().mode());
+        side.link.telemetry(rec.t_s, mode, &rec, &mut telemetry);
         side.send(&telemetry);
+        side.stream(plant);
         announce(&rec);
 
-        if started.duration_since(last_timestamp_save) >= TIMESTAMP_EVERY {
-            last_timestamp_save = started;
-            let ts = side.link.signature_timestamp();
-            if ts != saved_timestamp
-                && let Some(t) = ts
-            {
-                storage.save_signing_timestamp(t);
-                saved_timestamp = ts;
-            }
+        // The signature clock, whenever it has moved far enough since the last save (the
+        // link's rule, which is what makes a replay after a restart impossible).
+        if let Some(ts) = side.link.timestamp_to_persist() {
+            storage.save_signing_timestamp(ts);
         }
 
         let work = started.elapsed();
@@ -297,6 +342,9 @@ pub fn run<P: Plant>(plant: &mut P, w: Wiring<'_>) -> LoopReport {
     r.wall = start.elapsed();
     r.peers_at_end = side.peers.active(Instant::now());
     r.peers_evicted = side.peers.evicted;
+    r.peers_refused = side.peers.refused;
+    r.stale_datagrams = side.stale;
+    r.stream_frames = side.stream_frames;
     r
 }
 

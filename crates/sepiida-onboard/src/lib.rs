@@ -17,8 +17,8 @@
 //!   dropping and counting when it is full, so a flood costs the loop at most its link
 //!   budget;
 //! - a storage thread (`data_dir`) does the fsyncs (parameters after every accepted
-//!   PARAM_SET, the signature timestamp every 10 s), which on an SD card can take longer
-//!   than a control period.
+//!   PARAM_SET, the signature timestamp whenever it moved 5 s), which on an SD card can take
+//!   longer than a control period.
 //!
 //! The log (MCAP, flushed every second of log time) and the FTP file service are on the
 //! loop's thread: neither syncs, and serving the log between writes is what makes a live
@@ -65,7 +65,7 @@ use anyhow::{Context, anyhow};
 use clap::{ArgGroup, Args};
 use sepiida_fsw::FlightSoftware;
 use sepiida_fsw::params::Registry;
-use sepiida_link::signing::{EPOCH_2015_UNIX_S, PERSIST_INTERVAL_S, TICKS_PER_S};
+use sepiida_link::signing::{EPOCH_2015_UNIX_S, TICKS_PER_S};
 use sepiida_link::{
     SignatureClock, SigningKey, SigningSetup, VehicleConfig, VehicleLink, mission_from_upload,
 };
@@ -115,9 +115,15 @@ pub struct FlyArgs {
     #[arg(long, value_name = "DIR", default_value = "fly-data")]
     data_dir: PathBuf,
     /// MAVLink 2 signing key file (64 hex digits, `sepiida gcs key` makes one). With it,
-    /// unsigned commands, parameter sets and uploads are refused; reads stay open.
+    /// unsigned commands, parameter sets and uploads are refused; reads stay open unless
+    /// --signed-only.
     #[arg(long, value_name = "FILE")]
     key: Option<PathBuf>,
+    /// With --key: answer signed frames only. Unsigned reads (parameter list, log and
+    /// mission download) get no answer, and a peer that sent nothing signed gets no
+    /// telemetry (the configured --gcs address still does).
+    #[arg(long, requires = "key")]
+    signed_only: bool,
     /// --sim: start depth (m) [default: 3].
     #[arg(long, value_name = "M", requires = "sim")]
     depth: Option<f64>,
@@ -260,17 +266,21 @@ fn open_linux(
     })
 }
 
-/// The signature clock at start: past every timestamp the last flight may have used (the
-/// persisted one plus the link's resume step), and at the system time if that is later, so
-/// a ground station whose clock agrees accepts our frames from the first one.
+/// The signature clock at start: past every timestamp the last flight may have used or
+/// accepted (the persisted one plus the link's resume step, which is also the floor below
+/// which nothing is accepted: no frame from before a restart), and at the system time if
+/// that is later, so a ground station whose clock agrees accepts our frames from the first
+/// one. See `sepiida_link::signing` for the rules.
 fn signature_clock(persisted: Option<u64>) -> SignatureClock {
-    let resumed = persisted.map_or(0, |p| p.saturating_add(PERSIST_INTERVAL_S * 100_000));
     let system = SystemTime::now()
         .duration_since(UNIX_EPOCH)
         .map(|d| d.as_secs_f64())
         .unwrap_or(0.0);
     let system_ticks = ((system - EPOCH_2015_UNIX_S as f64).max(0.0) * TICKS_PER_S) as u64;
-    SignatureClock::starting_at(resumed.max(system_ticks))
+    match persisted {
+        Some(p) => SignatureClock::resume_with_system_time(p, system_ticks),
+        None => SignatureClock::starting_at(system_ticks),
+    }
 }
 
 /// Fly `plant` until the duration ends or a signal asks, then finish and summarise.
@@ -288,11 +298,12 @@ fn fly<P: Plant>(
         link_id: 0,
         clock: signature_clock(persisted),
     });
-    let mut link = VehicleLink::new(VehicleConfig {
+    let mut link = VehicleLink::with_peers(VehicleConfig {
         signing,
+        allow_unsigned_reads: !a.signed_only,
         ..VehicleConfig::default()
     });
-    if let Some(ts) = link.signature_timestamp() {
+    if let Some(ts) = link.timestamp_to_persist() {
         // Saved before the first frame is signed: a crash in the first interval must not
         // let the next start reuse this flight's timestamps.
         params_file::save_atomically(&dir.signing_timestamp(), &format!("{ts}\n")).run_failed()?;
@@ -310,6 +321,7 @@ fn fly<P: Plant>(
             files: &mut files,
             net: &mut net,
             peers: net::Peers::new(a.gcs),
+            unsigned_peers: !a.signed_only,
             storage: &storage,
             duration,
         },

@@ -92,7 +92,7 @@ fn fly_for(root: PathBuf, duration: Duration) -> (SocketAddr, std::thread::JoinH
         let mut plant = SimPlant::new(sitl, &log_path, &meta).unwrap();
         let mut net = Net::bind("127.0.0.1:0".parse().unwrap()).unwrap();
         tx.send(net.local).unwrap();
-        let mut link = VehicleLink::new(VehicleConfig::default());
+        let mut link = VehicleLink::with_peers(VehicleConfig::default());
         let mut files = ServedFiles::new(&dir.root);
         let storage = Storage::start(&dir).unwrap();
         let report = control::run(
@@ -103,6 +103,7 @@ fn fly_for(root: PathBuf, duration: Duration) -> (SocketAddr, std::thread::JoinH
                 net: &mut net,
                 // Nobody listens there: answers reach the ground station as a peer.
                 peers: Peers::new("127.0.0.1:9".parse().unwrap()),
+                unsigned_peers: true,
                 storage: &storage,
                 duration: Some(duration),
             },

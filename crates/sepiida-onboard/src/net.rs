@@ -1,10 +1,15 @@
 //! The UDP side of `sepiida fly`: one socket, a receiver thread that only moves datagrams
-//! into a bounded queue, and the table of peers that replies and telemetry go to.
+//! into a bounded queue, and the table of peers that telemetry goes to.
 //!
 //! The control loop never blocks on the network: it takes what is queued (within its
 //! budget) and sends with a short write timeout. Under a flood the queue fills and the
 //! receiver drops the newest datagrams and counts them, so what is lost is link traffic,
-//! never a cycle or its log record.
+//! never a cycle or its log record; a datagram that waited in the queue longer than
+//! [`MAX_QUEUE_AGE`] is dropped unread (its sender has asked again by then), so the backlog
+//! of a flood ends with the flood.
+//!
+//! Replies go to the address that asked, never to the table ([`Net::send_to`]); the table
+//! ([`Peers`]) is who gets telemetry.
 
 use std::io::ErrorKind;
 use std::net::{SocketAddr, UdpSocket};
@@ -27,13 +32,23 @@ const RECEIVE_POLL: Duration = Duration::from_millis(100);
 /// A send that cannot go out in this long is dropped and counted: the loop does not wait
 /// on the network.
 const SEND_TIMEOUT: Duration = Duration::from_millis(2);
-/// A peer that sent no valid frame for this long no longer gets replies and telemetry.
+/// A peer that sent no valid frame for this long no longer gets telemetry.
 pub const PEER_TIMEOUT: Duration = Duration::from_secs(10);
-/// Peers remembered; the oldest is forgotten to make room.
+/// Peers remembered besides the configured ground station.
 pub const MAX_PEERS: usize = 8;
+/// A peer quiet for this long may give its place to a new one (a ground station sends a
+/// heartbeat every second, so a live one is never quiet this long).
+pub const PEER_QUIET: Duration = Duration::from_secs(2);
+/// A datagram older than this when the loop gets to it is dropped unread.
+pub const MAX_QUEUE_AGE: Duration = Duration::from_secs(1);
 
-/// One received datagram and where it came from.
-pub type Datagram = (Vec<u8>, SocketAddr);
+/// One received datagram, where it came from and when.
+#[derive(Debug)]
+pub struct Datagram {
+    pub bytes: Vec<u8>,
+    pub from: SocketAddr,
+    pub at: Instant,
+}
 
 /// What the receiver thread counted.
 #[derive(Debug, Default)]
@@ -148,10 +163,15 @@ impl Net {
     pub fn send(&mut self, datagrams: &[Vec<u8>], to: &[SocketAddr]) {
         for d in datagrams {
             for addr in to {
-                if self.socket.send_to(d, addr).is_err() {
-                    self.send_errors += 1;
-                }
+                self.send_to(d, *addr);
             }
+        }
+    }
+
+    /// Send one datagram to one address (a reply to the peer that asked).
+    pub fn send_to(&mut self, datagram: &[u8], to: SocketAddr) {
+        if self.socket.send_to(datagram, to).is_err() {
+            self.send_errors += 1;
         }
     }
 
@@ -189,7 +209,12 @@ fn receive(
                     counters.oversize.fetch_add(1, Ordering::Relaxed);
                     continue;
                 }
-                match tx.try_send((buf[..n].to_vec(), from)) {
+                let d = Datagram {
+                    bytes: buf[..n].to_vec(),
+                    from,
+                    at: Instant::now(),
+                };
+                match tx.try_send(d) {
                     Ok(()) => {
                         counters.enqueued.fetch_add(1, Ordering::Relaxed);
                     }
@@ -210,14 +235,33 @@ fn receive(
     }
 }
 
-/// Who gets replies and telemetry: the configured ground station, and every address a
-/// valid frame came from within [`PEER_TIMEOUT`] (a GCS on an ephemeral port, pymavlink).
+/// Who gets telemetry: the configured ground station (`--gcs`), always, and up to
+/// [`MAX_PEERS`] addresses a valid frame came from within [`PEER_TIMEOUT`] (a GCS on an
+/// ephemeral port, pymavlink).
+///
+/// When the table is full, a newcomer takes the place of the peer heard least recently only
+/// if that one has been quiet for [`PEER_QUIET`] (so a flood of new source ports cannot push
+/// out a ground station that is talking), and otherwise is not added (counted in
+/// `refused`; its requests are still answered, replies go to whoever asks). With a key, a
+/// peer that sent a signed frame is never replaced by one that did not: an unsigned newcomer
+/// may only replace an unsigned peer, and a signed newcomer replaces the least recently heard
+/// unsigned peer at once. The configured ground station is not in the table, so nothing
+/// replaces it: without a key, run the operator's `gcs` on that address (`--listen`).
 #[derive(Debug, Clone)]
 pub struct Peers {
     gcs: SocketAddr,
-    heard: Vec<(SocketAddr, Instant)>,
+    heard: Vec<Peer>,
     /// Peers forgotten to make room.
     pub evicted: u64,
+    /// Newcomers not added because every place was taken by a peer they may not replace.
+    pub refused: u64,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Peer {
+    addr: SocketAddr,
+    last: Instant,
+    signed: bool,
 }
 
 impl Peers {
@@ -226,31 +270,57 @@ impl Peers {
             gcs,
             heard: Vec::with_capacity(MAX_PEERS),
             evicted: 0,
+            refused: 0,
         }
     }
 
-    /// A valid frame came from `addr` at `now`.
-    pub fn heard(&mut self, addr: SocketAddr, now: Instant) {
-        if let Some(p) = self.heard.iter_mut().find(|(a, _)| *a == addr) {
-            p.1 = now;
+    /// A valid frame came from `addr` at `now`; `signed`: it was signed with our key.
+    pub fn heard(&mut self, addr: SocketAddr, now: Instant, signed: bool) {
+        if addr == self.gcs {
             return;
         }
-        if self.heard.len() >= MAX_PEERS
-            && let Some(oldest) = (0..self.heard.len()).min_by_key(|&i| self.heard[i].1)
-        {
-            self.heard.swap_remove(oldest);
-            self.evicted += 1;
+        if let Some(p) = self.heard.iter_mut().find(|p| p.addr == addr) {
+            p.last = now;
+            p.signed |= signed;
+            return;
         }
-        self.heard.push((addr, now));
+        self.heard
+            .retain(|p| now.saturating_duration_since(p.last) < PEER_TIMEOUT);
+        if self.heard.len() >= MAX_PEERS {
+            let quiet = |p: &Peer| now.saturating_duration_since(p.last) >= PEER_QUIET;
+            // Whom the newcomer may replace: never a signed peer unless it is signed too;
+            // a talking peer only when a signed newcomer takes an unsigned one's place.
+            let victim = (0..self.heard.len())
+                .filter(|&i| {
+                    let p = &self.heard[i];
+                    (signed || !p.signed) && (quiet(p) || (signed && !p.signed))
+                })
+                .min_by_key(|&i| (self.heard[i].signed, self.heard[i].last));
+            match victim {
+                Some(i) => {
+                    self.heard.swap_remove(i);
+                    self.evicted += 1;
+                }
+                None => {
+                    self.refused += 1;
+                    return;
+                }
+            }
+        }
+        self.heard.push(Peer {
+            addr,
+            last: now,
+            signed,
+        });
     }
 
     /// The destinations at `now`, each once, the configured GCS first.
     pub fn destinations(&self, now: Instant, out: &mut Vec<SocketAddr>) {
         out.clear();
         out.push(self.gcs);
-        for (addr, t) in &self.heard {
-            if now.saturating_duration_since(*t) < PEER_TIMEOUT && !out.contains(addr) {
-                out.push(*addr);
+        for p in &self.heard {
+            if now.saturating_duration_since(p.last) < PEER_TIMEOUT && !out.contains(&p.addr) {
+                out.push(p.addr);
             }
         }
     }
@@ -259,7 +329,7 @@ impl Peers {
     pub fn active(&self, now: Instant) -> usize {
         self.heard
             .iter()
-            .filter(|(_, t)| now.saturating_duration_since(*t) < PEER_TIMEOUT)
+            .filter(|p| now.saturating_duration_since(p.last) < PEER_TIMEOUT)
             .count()
     }
 }
@@ -273,12 +343,12 @@ mod tests {
     }
 
     #[test]
-    fn peers_expire_after_ten_seconds_and_the_oldest_makes_room() {
+    fn peers_expire_after_ten_seconds_and_a_quiet_one_makes_room() {
         let t0 = Instant::now();
         let mut p = Peers::new(addr(14550));
         let mut out = Vec::new();
-        p.heard(addr(40000), t0);
-        p.heard(addr(14550), t0); // the GCS itself: listed once
+        p.heard(addr(40000), t0, false);
+        p.heard(addr(14550), t0, false); // the GCS itself: listed once
         p.destinations(t0 + Duration::from_secs(9), &mut out);
         assert_eq!(out, [addr(14550), addr(40000)]);
         p.destinations(t0 + Duration::from_secs(11), &mut out);
@@ -286,13 +356,82 @@ mod tests {
 
         let mut p = Peers::new(addr(14550));
         for i in 0..9u16 {
-            p.heard(addr(50000 + i), t0 + Duration::from_millis(u64::from(i)));
+            p.heard(
+                addr(50000 + i),
+                t0 + Duration::from_millis(u64::from(i)),
+                false,
+            );
         }
+        // All eight are talking: the ninth is not added.
+        assert_eq!((p.evicted, p.refused), (0, 1));
+        // Three seconds on, the first has been quiet: a newcomer takes its place.
+        let later = t0 + Duration::from_secs(3);
+        for i in 1..8u16 {
+            p.heard(addr(50000 + i), later, false);
+        }
+        p.heard(addr(50009), later, false);
         assert_eq!(p.evicted, 1);
-        p.destinations(t0 + Duration::from_secs(1), &mut out);
+        p.destinations(later, &mut out);
         assert_eq!(out.len(), 1 + MAX_PEERS);
-        assert!(!out.contains(&addr(50000)), "the oldest went: {out:?}");
-        assert!(out.contains(&addr(50008)));
+        assert!(!out.contains(&addr(50000)), "the quiet one went: {out:?}");
+        assert!(out.contains(&addr(50009)));
+    }
+
+    /// Item 3 of issue 14: unsigned heartbeats from 16 source ports pushed the operator's
+    /// `gcs status` out of the table (48 k evictions; "no heartbeat within 3 s").
+    #[test]
+    fn a_flood_of_unsigned_ports_never_evicts_a_signed_peer_or_the_configured_gcs() {
+        let t0 = Instant::now();
+        let mut p = Peers::new(addr(14550));
+        let operator = addr(41000);
+        let mut out = Vec::new();
+        p.heard(operator, t0, true);
+        // 16 ports, each heard every millisecond for 3 s, unsigned.
+        for ms in 0..3000u64 {
+            let now = t0 + Duration::from_millis(ms);
+            for port in 0..16u16 {
+                p.heard(addr(60000 + port), now, false);
+            }
+            if ms % 1000 == 0 {
+                p.heard(operator, now, true);
+            }
+            p.destinations(now, &mut out);
+            assert!(out.contains(&operator), "at {ms} ms: {out:?}");
+            assert_eq!(out[0], addr(14550));
+        }
+        // Even quiet for 9 s, the signed operator keeps its place against unsigned ports.
+        for s in 3..12u64 {
+            let now = t0 + Duration::from_millis(s * 1000 - 1000 + 1);
+            for port in 16..32u16 {
+                p.heard(addr(60000 + port), now, false);
+            }
+        }
+        p.destinations(t0 + Duration::from_millis(9999), &mut out);
+        assert!(out.contains(&operator), "{out:?}");
+
+        // Without a key the configured ground station is never in question.
+        let mut p = Peers::new(addr(14550));
+        for ms in 0..1000u64 {
+            for port in 0..16u16 {
+                p.heard(addr(60000 + port), t0 + Duration::from_millis(ms), false);
+            }
+        }
+        p.destinations(t0 + Duration::from_secs(1), &mut out);
+        assert_eq!(out[0], addr(14550));
+    }
+
+    #[test]
+    fn a_signed_newcomer_takes_an_unsigned_peers_place_at_once() {
+        let t0 = Instant::now();
+        let mut p = Peers::new(addr(14550));
+        for port in 0..MAX_PEERS as u16 {
+            p.heard(addr(60000 + port), t0, false);
+        }
+        p.heard(addr(41000), t0, true);
+        let mut out = Vec::new();
+        p.destinations(t0, &mut out);
+        assert!(out.contains(&addr(41000)));
+        assert_eq!(p.evicted, 1);
     }
 
     #[test]
@@ -317,9 +456,9 @@ mod tests {
         assert_eq!(s.oversize, 1);
         assert_eq!(s.dropped_full, 500);
         assert_eq!(net.queued(), QUEUE_DATAGRAMS as u64);
-        let (first, from) = net.try_recv().unwrap();
-        assert_eq!(first, 0u32.to_le_bytes());
-        assert_eq!(from, tx.local_addr().unwrap());
+        let first = net.try_recv().unwrap();
+        assert_eq!(first.bytes, 0u32.to_le_bytes());
+        assert_eq!(first.from, tx.local_addr().unwrap());
         assert_eq!(net.shut_down(), QUEUE_DATAGRAMS - 1);
     }
 }

@@ -103,8 +103,12 @@ pub fn text(i: &Inputs<'_>) -> String {
     line(
         "link budget",
         format!(
-            "{} cycles ended their link work with datagrams queued",
-            r.budget_cut_cycles
+            "{} cycles ended their link work with datagrams queued; {} datagrams dropped stale \
+             (queued over 1 s); {} cut by the frame budget ({} bytes unread)",
+            r.budget_cut_cycles,
+            r.stale_datagrams,
+            i.link.over_budget_datagrams,
+            i.link.over_budget_bytes
         ),
     );
     let l = &i.link;
@@ -124,22 +128,28 @@ pub fn text(i: &Inputs<'_>) -> String {
     line(
         "refused",
         format!(
-            "{} bad signatures, {} replayed, {} unsigned, {} unsupported flags, {} not for us",
-            l.bad_signatures, l.replayed, l.unsigned_refused, l.unsupported_flags, l.not_for_us
+            "{} bad signatures, {} replayed, {} stamped too far ahead, {} unsigned, {} unsupported \
+             flags, {} not for us",
+            l.bad_signatures,
+            l.replayed,
+            l.future,
+            l.unsigned_refused,
+            l.unsupported_flags,
+            l.not_for_us
         ),
     );
     line(
         "frames out",
         format!(
-            "{} ({} bytes per destination); {} send errors",
-            l.frames_out, l.bytes_out, i.send_errors
+            "{} ({} bytes), {} of them streamed to a requester; {} send errors",
+            l.frames_out, l.bytes_out, r.stream_frames, i.send_errors
         ),
     );
     line(
         "peers",
         format!(
-            "{} heard in the last 10 s, {} evicted; listening on {}",
-            r.peers_at_end, r.peers_evicted, i.listen
+            "{} heard in the last 10 s, {} evicted, {} not taken (table full); listening on {}",
+            r.peers_at_end, r.peers_evicted, r.peers_refused, i.listen
         ),
     );
     line(

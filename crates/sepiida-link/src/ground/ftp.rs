@@ -196,8 +196,11 @@ impl Exchange for FtpList {
     }
 }
 
-/// Download a file: OpenFileRO, ReadFile at each offset, TerminateSession. Start from the
-/// bytes already held to resume a download that lost its link.
+/// Download a file: OpenFileRO, BurstReadFile from the offset held (each burst streams up
+/// to 32 chunks for one request; a lost chunk or a burst that stops answering is asked for
+/// again from the first byte missing), TerminateSession. A vehicle without BurstReadFile
+/// (NAK UnknownCommand) is read with ReadFile, one chunk per request. Start from the bytes
+/// already held to resume a download that lost its link.
 #[derive(Debug, Clone)]
 pub struct FtpDownload {
     ch: FtpChannel,
@@ -207,6 +210,14 @@ pub struct FtpDownload {
     session: u8,
     state: DownloadState,
     max_size: u64,
+    /// Read in bursts (false after a vehicle said it has none).
+    burst: bool,
+    /// Chunks received after a gap, by offset.
+    ahead: std::collections::BTreeMap<usize, Vec<u8>>,
+    /// A ReadFile for a gap is outstanding.
+    gap_read: bool,
+    /// Where the file ends, once a short chunk or an EOF said so.
+    eof_at: Option<usize>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -233,6 +244,10 @@ impl FtpDownload {
             session: 0,
             state: DownloadState::Start,
             max_size: 4 << 30,
+            burst: true,
+            ahead: Default::default(),
+            gap_read: false,
+            eof_at: None,
         }
     }
 
@@ -254,9 +269,186 @@ impl FtpDownload {
 
     fn read_next(&mut self) {
         let off = self.data.len().min(u32::MAX as usize) as u32;
-        self.ch.ask_read(self.session, off, MAX_DATA);
+        if self.burst {
+            self.ch
+                .ask(self.session, opcode::BURST_READ_FILE, off, &[0u8; MAX_DATA]);
+        } else {
+            self.ch.ask_read(self.session, off, MAX_DATA);
+        }
+    }
+
+    fn close(&mut self) {
+        self.state = DownloadState::Closing;
+        self.ch.ask(self.session, opcode::TERMINATE_SESSION, 0, &[]);
+    }
+
+    /// Reading in bursts: take every chunk of the outstanding burst; chunks after a lost
+    /// one are kept aside and the gap is read with ReadFile once the burst ends, then the
+    /// next burst starts after everything held (so a lost chunk costs one more request, not
+    /// the rest of its burst).
+    fn step_burst(
+        &mut self,
+        now_s: f64,
+        inbox: &Inbox,
+        out: &mut Vec<MavMessage>,
+    ) -> Option<Result<Vec<u8>, GcsError>> {
+        if self.gap_read {
+            match self.ch.poll(now_s, inbox, out) {
+                Err(e) => return Some(Err(e)),
+                Ok(None) => return None,
+                Ok(Some(FtpReply::Ack(p))) => {
+                    if p.offset as usize == self.data.len() {
+                        self.data.extend_from_slice(&p.data);
+                        self.take_ahead();
+                    }
+                }
+                Ok(Some(FtpReply::Nak(FtpError::Eof, _))) => {
+                    self.eof_at = Some(self.data.len());
+                    self.ahead.clear();
+                }
+                Ok(Some(FtpReply::Nak(code, text))) => {
+                    return Some(Err(nak_error(
+                        &format!("download of {}", self.path),
+                        code,
+                        text,
+                    )));
+                }
+            }
+            self.gap_read = false;
+            return self.next_read(now_s, out);
+        }
+        let Some(req) = self.ch.request.clone() else {
+            return self.next_read(now_s, out);
+        };
+        let mut burst_over = false;
+        for f in &inbox.frames {
+            let MavMessage::FILE_TRANSFER_PROTOCOL(m) = &f.message else {
+                continue;
+            };
+            let Ok(p) = FtpPayload::decode(&m.payload) else {
+                continue;
+            };
+            if p.seq != req.seq.wrapping_add(1)
+                || p.req_opcode != opcode::BURST_READ_FILE
+                || p.session != self.session
+            {
+                continue;
+            }
+            burst_over |= p.burst_complete != 0;
+            if p.opcode == opcode::ACK {
+                let (off, len) = (p.offset as usize, p.data.len());
+                if len < MAX_DATA {
+                    self.eof_at = Some(off + len);
+                }
+                if off == self.data.len() && len > 0 {
+                    self.data.extend_from_slice(&p.data);
+                    self.take_ahead();
+                    // Progress: the burst is alive, so the wait starts again.
+                    self.ch.attempts.progress();
+                    self.ch.attempts.sent_s = Some(now_s);
+                    self.ch.attempts.tries = 1;
+                } else if off > self.data.len()
+                    && off < self.data.len() + MAX_AHEAD * MAX_DATA
+                    && len > 0
+                {
+                    self.ahead.insert(off, p.data);
+                }
+                continue;
+            }
+            let code = p
+                .data
+                .first()
+                .and_then(|&c| FtpError::from_code(c))
+                .unwrap_or(FtpError::Fail);
+            match code {
+                FtpError::Eof => {
+                    let at = p.offset as usize;
+                    self.eof_at = Some(if at > 0 { at } else { self.data.len() });
+                }
+                FtpError::UnknownCommand => {
+                    // A vehicle without bursts: one chunk per request from here.
+                    self.burst = false;
+                    self.read_next();
+                    return self.ch.poll(now_s, &Inbox::default(), out).err().map(Err);
+                }
+                code => {
+                    let text = String::from_utf8_lossy(p.data.get(1..).unwrap_or(&[])).into_owned();
+                    return Some(Err(nak_error(
+                        &format!("download of {}", self.path),
+                        code,
+                        text,
+                    )));
+                }
+            }
+        }
+        if burst_over || self.finished() {
+            return self.next_read(now_s, out);
+        }
+        match self.ch.attempts.due(now_s) {
+            Due::Wait => None,
+            Due::GiveUp => Some(Err(self.ch.attempts.no_answer("FTP BurstReadFile"))),
+            Due::Send if !self.ahead.is_empty() => self.next_read(now_s, out),
+            Due::Send => {
+                // (Again) from the first byte missing, under a new sequence number so that
+                // stragglers of the old burst are not taken for the new one.
+                let off = self.data.len().min(u32::MAX as usize) as u32;
+                self.ch.seq = self.ch.seq.wrapping_add(2);
+                let r = FtpPayload::request(
+                    self.ch.seq,
+                    self.session,
+                    opcode::BURST_READ_FILE,
+                    off,
+                    &[0u8; MAX_DATA],
+                );
+                out.push(r.to_message(self.ch.target.system, self.ch.target.component));
+                self.ch.request = Some(r);
+                None
+            }
+        }
+    }
+
+    /// Chunks kept aside that now continue the data.
+    fn take_ahead(&mut self) {
+        while let Some(d) = self.ahead.remove(&self.data.len()) {
+            self.data.extend_from_slice(&d);
+        }
+        let held = self.data.len();
+        self.ahead.retain(|&off, _| off > held);
+    }
+
+    fn finished(&self) -> bool {
+        let end = self.eof_at.map_or(u64::MAX, |e| e as u64);
+        self.data.len() as u64 >= self.size.unwrap_or(0).min(end)
+    }
+
+    /// After a burst: close when done, read the first gap if there is one, else the next
+    /// burst.
+    fn next_read(
+        &mut self,
+        now_s: f64,
+        out: &mut Vec<MavMessage>,
+    ) -> Option<Result<Vec<u8>, GcsError>> {
+        if self.finished() {
+            self.close();
+        } else if let Some((&next, _)) = self.ahead.iter().next() {
+            let off = self.data.len();
+            self.gap_read = true;
+            self.ch
+                .ask_read(self.session, off as u32, (next - off).min(MAX_DATA));
+        } else {
+            self.read_next();
+            if self.burst {
+                // The burst request goes out through the retry path (new sequence number).
+                self.ch.attempts.progress();
+                return self.step_burst(now_s, &Inbox::default(), out);
+            }
+        }
+        self.ch.poll(now_s, &Inbox::default(), out).err().map(Err)
     }
 }
+
+/// Chunks past a gap kept aside at most.
+const MAX_AHEAD: usize = 64;
 
 impl Exchange for FtpDownload {
     type Output = Vec<u8>;
@@ -271,6 +463,9 @@ impl Exchange for FtpDownload {
             self.state = DownloadState::Opening;
             self.ch
                 .ask(0, opcode::OPEN_FILE_RO, 0, self.path.as_bytes());
+        }
+        if self.state == DownloadState::Reading && self.burst {
+            return self.step_burst(now_s, inbox, out);
         }
         let reply = match self.ch.poll(now_s, inbox, out) {
             Err(e) => return Some(Err(e)),
@@ -297,23 +492,26 @@ impl Exchange for FtpDownload {
                 self.size = Some(size);
                 self.session = p.session;
                 self.state = DownloadState::Reading;
-                self.read_next();
+                if self.data.len() as u64 >= size {
+                    self.close();
+                } else {
+                    self.read_next();
+                    if self.burst {
+                        return self.step_burst(now_s, &Inbox::default(), out);
+                    }
+                }
             }
             (DownloadState::Reading, FtpReply::Ack(p)) => {
                 if p.offset as usize == self.data.len() {
                     self.data.extend_from_slice(&p.data);
                 }
                 if p.data.is_empty() || self.data.len() as u64 >= self.size.unwrap_or(0) {
-                    self.state = DownloadState::Closing;
-                    self.ch.ask(self.session, opcode::TERMINATE_SESSION, 0, &[]);
+                    self.close();
                 } else {
                     self.read_next();
                 }
             }
-            (DownloadState::Reading, FtpReply::Nak(FtpError::Eof, _)) => {
-                self.state = DownloadState::Closing;
-                self.ch.ask(self.session, opcode::TERMINATE_SESSION, 0, &[]);
-            }
+            (DownloadState::Reading, FtpReply::Nak(FtpError::Eof, _)) => self.close(),
             // A lost session (the vehicle restarted) or a lost close: what we have is what
             // was asked for once the size is reached.
             (DownloadState::Closing, _) => return Some(Ok(std::mem::take(&mut self.data))),

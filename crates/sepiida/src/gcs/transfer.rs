@@ -157,7 +157,11 @@ pub fn log_download(ep: &Endpoints, name: &str, out: Option<&Path>) -> Result<()
     let result = s.run_observed(&mut download, &mut |d: &FtpDownload| {
         sink.keep(d.received())
     });
-    let saved = sink.finish(download.received());
+    // A finished download hands its bytes over in the result; a failed one still holds them.
+    let (saved, result) = match result {
+        Ok(b) => (sink.finish(&b), Ok(b)),
+        Err(e) => (sink.finish(download.received()), Err(e)),
+    };
     let bytes = match result {
         Ok(b) => b,
         Err(e) => {

@@ -1,0 +1,95 @@
+//! `sepiida gcs` and stock clients against `sepiida fly --sim` on loopback (issue 14): a
+//! resumed log download checks the whole local prefix and survives a `kill -9` of `gcs`;
+//! pymavlink and MAVProxy list and set parameters, list the mission, list and download logs
+//! over LOG_* and MAVLink FTP (ignored tier: they need the pip packages, which `.ci/run`
+//! installs).
+
+#[path = "../common/mod.rs"]
+mod common;
+
+mod resume;
+mod stock_clients;
+
+use std::io::{BufRead, BufReader};
+use std::path::Path;
+use std::process::{Child, Command, Output, Stdio};
+use std::sync::mpsc;
+use std::time::Duration;
+
+use common::BIN;
+
+/// A `sepiida fly --sim` process, killed when dropped.
+pub struct Fly {
+    child: Child,
+    pub addr: String,
+}
+
+impl Fly {
+    pub fn start(data_dir: &Path, extra: &[&str]) -> Fly {
+        let mut child = Command::new(BIN)
+            .args(["fly", "--sim", "--listen", "127.0.0.1:0"])
+            .arg("--data-dir")
+            .arg(data_dir)
+            .args(extra)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("sepiida fly starts");
+        let stdout = child.stdout.take().unwrap();
+        let (tx, rx) = mpsc::channel();
+        std::thread::spawn(move || {
+            let mut lines = BufReader::new(stdout).lines();
+            let _ = tx.send(lines.next());
+            for _ in lines {}
+        });
+        let line = match rx.recv_timeout(Duration::from_secs(30)) {
+            Ok(Some(Ok(line))) => line,
+            other => {
+                let _ = child.kill();
+                panic!("sepiida fly did not announce its address: {other:?}");
+            }
+        };
+        let addr = line
+            .strip_prefix("listening on ")
+            .unwrap_or_else(|| panic!("not `listening on ADDR`: {line:?}"))
+            .trim()
+            .to_string();
+        Fly { child, addr }
+    }
+
+    /// `sepiida gcs --vehicle <this> ARGS…`, run to its end.
+    pub fn gcs(&self, args: &[&str], cwd: &Path) -> Output {
+        self.gcs_command(args, cwd)
+            .output()
+            .expect("sepiida gcs runs")
+    }
+
+    /// The command line of `sepiida gcs --vehicle <this> ARGS…`.
+    pub fn gcs_command(&self, args: &[&str], cwd: &Path) -> Command {
+        let mut c = Command::new(BIN);
+        c.args(["gcs", "--vehicle", &self.addr])
+            .args(args)
+            .current_dir(cwd);
+        c
+    }
+}
+
+impl Drop for Fly {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// Its standard output, asserting success.
+#[track_caller]
+pub fn ok(o: &Output) -> String {
+    assert!(
+        o.status.success(),
+        "failed ({:?})\nstdout:\n{}\nstderr:\n{}",
+        o.status.code(),
+        common::stdout(o),
+        common::stderr(o)
+    );
+    common::stdout(o)
+}
