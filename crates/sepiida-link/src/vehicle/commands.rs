@@ -40,13 +40,15 @@ impl<P: Copy + PartialEq> VehicleLink<P> {
         let mut after = Vec::new();
         let (result, reason) = self.command(cmd, params, fsw, &mut after);
         if let Some(r) = reason {
-            // The reason first, so a client has it when the ACK arrives.
-            let sev = if result == MavResult::MAV_RESULT_UNSUPPORTED {
-                MavSeverity::MAV_SEVERITY_WARNING
+            // The reason first, so a client has it when the ACK arrives. A command we do
+            // not support is said once per 5 s per command: stock clients repeat their
+            // requests (MAVProxy asks for the home position every few seconds).
+            if result == MavResult::MAV_RESULT_UNSUPPORTED {
+                let kind = format!("unsupported:{cmd:?}");
+                self.text_limited(rq.now_s, &kind, MavSeverity::MAV_SEVERITY_WARNING, &r, out);
             } else {
-                MavSeverity::MAV_SEVERITY_ERROR
-            };
-            self.text(sev, &r, out);
+                self.text(MavSeverity::MAV_SEVERITY_ERROR, &r, out);
+            }
         }
         out.push(command_ack(cmd, result, sender));
         out.extend(after);

@@ -5,7 +5,8 @@
 //! no faithful mapping onto waypoint items, so the vehicle does not pretend to hold items:
 //! MISSION_REQUEST_LIST is answered with MISSION_COUNT 0 (for every mission type), and a
 //! STATUSTEXT says to use `/mission.toml` over MAVLink FTP (`sepiida gcs mission download`
-//! or `upload`); an upload (MISSION_COUNT, MISSION_ITEM_INT, MISSION_ITEM) gets MISSION_ACK
+//! and `upload` do; the text fits one STATUSTEXT, for clients that do not reassemble long
+//! ones); an upload (MISSION_COUNT, MISSION_ITEM_INT, MISSION_ITEM) gets MISSION_ACK
 //! UNSUPPORTED and the same pointer; MISSION_CLEAR_ALL of the mission gets UNSUPPORTED (the
 //! loaded mission is kept: a new upload replaces it) and of a fence or rally list ACCEPTED
 //! (there is none); a MISSION_REQUEST_INT gets INVALID_SEQUENCE (there are no items). With a
@@ -27,7 +28,7 @@ impl<P: Copy + PartialEq> VehicleLink<P> {
             return self.refuse_unsigned(rq.now_s, "MISSION_REQUEST_LIST", out);
         }
         if r.mission_type == MavMissionType::MAV_MISSION_TYPE_MISSION {
-            self.files_hint(rq, "download", out);
+            self.files_hint(rq, out);
         }
         out.push(MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
             count: 0,
@@ -48,7 +49,7 @@ impl<P: Copy + PartialEq> VehicleLink<P> {
             self.refuse_unsigned(rq.now_s, "mission upload", out);
             return out.push(mission_ack(rq.sender, mission_type, denied()));
         }
-        self.files_hint(rq, "upload", out);
+        self.files_hint(rq, out);
         out.push(mission_ack(
             rq.sender,
             mission_type,
@@ -100,15 +101,14 @@ impl<P: Copy + PartialEq> VehicleLink<P> {
         ));
     }
 
-    fn files_hint(&mut self, rq: &Request<P>, verb: &str, out: &mut Vec<MavMessage>) {
+    /// The pointer to the mission file, short enough for one STATUSTEXT (a client that does
+    /// not reassemble long texts shows it whole); at most every 5 s.
+    fn files_hint(&mut self, rq: &Request<P>, out: &mut Vec<MavMessage>) {
         self.text_limited(
             rq.now_s,
             "mission-items",
             MavSeverity::MAV_SEVERITY_WARNING,
-            &format!(
-                "glider missions are not mission items: {verb} {MISSION_PATH} over MAVLink \
-                 FTP (sepiida gcs mission {verb})"
-            ),
+            &format!("no mission items: use MAVLink FTP {MISSION_PATH}"),
             out,
         );
     }

@@ -85,7 +85,13 @@ fn uploads_of_items_and_clearing_are_acknowledged_as_unsupported() {
         ack(&b),
         Some(MavMissionResult::MAV_MISSION_INVALID_SEQUENCE)
     );
-    assert!(texts(&b).iter().any(|t| t.contains("upload /mission.toml")));
+    assert!(
+        texts(&b)
+            .iter()
+            .any(|t| t.contains("/mission.toml") && t.len() <= 50),
+        "{:?}",
+        texts(&b)
+    );
 }
 
 #[test]
