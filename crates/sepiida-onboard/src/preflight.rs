@@ -217,7 +217,7 @@ mod tests {
             |cfg| Ok(Hardware::new(cfg, buses, Zero)),
             &mut NoopDelay,
         )
-        .unwrap_or_else(|e| panic!("{:#}", e.error()));
+        .unwrap_or_else(|e| panic!("{:#}", e));
         mocks.done();
 
         assert_eq!(
@@ -262,7 +262,7 @@ mod tests {
         .err()
         .expect("refused");
         assert!(matches!(e, Failure::BadInput(_)));
-        let m = format!("{:#}", e.error());
+        let m = format!("{:#}", e);
         assert!(m.contains("disagree on eq. 29"), "{m}");
         assert!(
             m.contains("short.toml has movable_mass.stroke_cm = 9.5"),
@@ -291,7 +291,7 @@ mod tests {
         )
         .err()
         .expect("refused");
-        let m = format!("{:#}", e.error());
+        let m = format!("{:#}", e);
         assert!(m.contains(&path.display().to_string()), "{m}");
         assert!(m.contains("pressure.osr"), "{m}");
         let _ = std::fs::remove_dir_all(&dir);

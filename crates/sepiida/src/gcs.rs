@@ -222,13 +222,7 @@ impl Fail {
 pub fn run(a: GcsArgs) -> Result<ExitCode, Failure> {
     match dispatch(a) {
         Ok(()) => Ok(ExitCode::SUCCESS),
-        Err(f) if f.code == EXIT_NO_ANSWER => {
-            // `Failure` knows two statuses; this one is printed here the way main prints
-            // the others.
-            let message = format!("{:#}", f.error);
-            eprintln!("error: {}", message.trim_end());
-            Ok(ExitCode::from(EXIT_NO_ANSWER))
-        }
+        Err(f) if f.code == EXIT_NO_ANSWER => Err(Failure::NoAnswer(f.error)),
         Err(f) if f.code == 2 => Err(Failure::BadInput(f.error)),
         Err(f) => Err(Failure::Run(f.error)),
     }

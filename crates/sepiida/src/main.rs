@@ -20,14 +20,9 @@ use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand};
 
-/// Exit statuses, documented in `--help` so that scripts can rely on them.
-const EXIT_STATUS_HELP: &str = "\
-Exit status:
-  0  success
-  1  the run, or writing its results, failed
-  2  an input file or argument is invalid
-  3  (trim) the glide exists but this vehicle cannot fly it
-  4  (sitl) the run worked but the mission aborted or hit the time cap";
+/// Exit statuses, documented in `--help` so that scripts can rely on them: one table for
+/// every command (the README has it too).
+const EXIT_STATUS_HELP: &str = failure::EXIT_STATUSES;
 
 #[derive(Debug, Parser)]
 #[command(

@@ -1,10 +1,12 @@
 //! Output helpers shared by the commands that run something long and write its time series
-//! (`simulate`, `sitl`).
+//! (`simulate`, `sitl`): the progress bar, the CSV, and the output folder.
 
-use anyhow::Context;
+use anyhow::{Context, anyhow};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::fs;
-use std::path::Path;
+use std::path::{Path, PathBuf};
+
+use crate::failure::{Classify, Failure};
 
 /// Resolution of the progress bars: fine enough to move smoothly, coarse enough that the
 /// position is an integer (the fraction done, in thousandths).
@@ -31,4 +33,146 @@ pub fn write_csv(table: &sepiida_report::TimeTable, path: &Path) -> anyhow::Resu
     table
         .write_csv(file)
         .with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// Make `dir` ready for a run that writes the files named `ours` (and nothing else): created
+/// if missing. A folder of an earlier run of the same command is reused, its files of those
+/// names removed first so that none is left stale (a figure `--no-plots` would not redraw).
+/// Refused, naming what is there, when `dir` is a file or holds anything else: a folder the
+/// user keeps other files in is never written into.
+pub fn prepare_out_dir(dir: &Path, ours: &[&str]) -> Result<(), Failure> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(anyhow!(
+            "--out {}: is a file, not a folder; give a folder (created if missing)",
+            dir.display()
+        ))
+        .bad_input();
+    }
+    if dir.is_dir() {
+        let mut others: Vec<String> = fs::read_dir(dir)
+            .and_then(|entries| {
+                entries
+                    .map(|e| e.map(|e| e.file_name().to_string_lossy().into_owned()))
+                    .collect::<Result<Vec<_>, _>>()
+            })
+            .with_context(|| format!("cannot list the output folder {}", dir.display()))
+            .run_failed()?
+            .into_iter()
+            .filter(|name| !ours.contains(&name.as_str()))
+            .collect();
+        if !others.is_empty() {
+            others.sort();
+            let shown = others
+                .iter()
+                .take(5)
+                .cloned()
+                .collect::<Vec<_>>()
+                .join(", ");
+            let more = if others.len() > 5 { ", …" } else { "" };
+            return Err(anyhow!(
+                "--out {}: the folder holds files this command does not write ({shown}{more}); \
+                 give an empty or new folder (this command writes {})",
+                dir.display(),
+                ours.join(", ")
+            ))
+            .bad_input();
+        }
+        for name in ours {
+            let path = dir.join(name);
+            if path.exists() {
+                fs::remove_file(&path)
+                    .with_context(|| format!("cannot replace {}", path.display()))
+                    .run_failed()?;
+            }
+        }
+    }
+    fs::create_dir_all(dir)
+        .with_context(|| format!("cannot create the output folder {}", dir.display()))
+        .run_failed()
+}
+
+/// A folder for a run that must not reuse an earlier one (its flight log is a record):
+/// `base`, or when that already holds `log`, the first of `base-2`, `base-3`, … that does
+/// not. Not created here.
+pub fn fresh_run_dir(base: &Path, log: &str) -> PathBuf {
+    if !base.join(log).exists() {
+        return base.to_path_buf();
+    }
+    let name = base
+        .file_name()
+        .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+    (2u32..)
+        .map(|n| base.with_file_name(format!("{name}-{n}")))
+        .find(|dir| !dir.join(log).exists())
+        .expect("some run number is free")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scratch(tag: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("sepiida-output-{}-{tag}", std::process::id()));
+        let _ = fs::remove_dir_all(&dir);
+        fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
+    #[test]
+    fn an_out_dir_is_created_reused_and_never_written_over_foreign_files() {
+        let root = scratch("prepare");
+        let dir = root.join("run");
+        prepare_out_dir(&dir, &["a.csv", "b.png"]).unwrap();
+        assert!(dir.is_dir());
+        // A rerun: the old files of ours go, so that none is left stale.
+        fs::write(dir.join("b.png"), "old").unwrap();
+        prepare_out_dir(&dir, &["a.csv", "b.png"]).unwrap();
+        assert!(!dir.join("b.png").exists());
+        // Someone else's file: refused, named, left alone.
+        fs::write(dir.join("notes.txt"), "mine").unwrap();
+        fs::write(dir.join("a.csv"), "old").unwrap();
+        let e = format!(
+            "{:#}",
+            prepare_out_dir(&dir, &["a.csv"])
+                .unwrap_err()
+                .error()
+                .unwrap()
+        );
+        assert!(
+            e.contains("notes.txt") && e.contains("empty or new folder"),
+            "{e}"
+        );
+        assert_eq!(fs::read_to_string(dir.join("a.csv")).unwrap(), "old");
+        // A file given as the folder.
+        let file = root.join("file");
+        fs::write(&file, "x").unwrap();
+        let e = format!(
+            "{:#}",
+            prepare_out_dir(&file, &["a.csv"])
+                .unwrap_err()
+                .error()
+                .unwrap()
+        );
+        assert!(e.contains("is a file, not a folder"), "{e}");
+        let _ = fs::remove_dir_all(&root);
+    }
+
+    #[test]
+    fn a_fresh_run_dir_never_holds_a_log() {
+        let root = scratch("fresh");
+        let base = root.join("sitl-yo");
+        assert_eq!(fresh_run_dir(&base, "flight.mcap"), base);
+        fs::create_dir_all(&base).unwrap();
+        assert_eq!(
+            fresh_run_dir(&base, "flight.mcap"),
+            base,
+            "an empty folder is fresh"
+        );
+        fs::write(base.join("flight.mcap"), "log").unwrap();
+        assert_eq!(fresh_run_dir(&base, "flight.mcap"), root.join("sitl-yo-2"));
+        fs::create_dir_all(root.join("sitl-yo-2")).unwrap();
+        fs::write(root.join("sitl-yo-2/flight.mcap"), "log").unwrap();
+        assert_eq!(fresh_run_dir(&base, "flight.mcap"), root.join("sitl-yo-3"));
+        let _ = fs::remove_dir_all(&root);
+    }
 }

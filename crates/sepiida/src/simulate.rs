@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
-use crate::output::{PROGRESS_STEPS, progress_bar, write_csv};
+use crate::output::{PROGRESS_STEPS, prepare_out_dir, progress_bar, write_csv};
 use anyhow::Context;
 use sepiida_report::{render_png, render_svg};
 use sepiida_sim::Simulation;
@@ -31,6 +31,16 @@ pub struct Request {
     pub plots: bool,
 }
 
+/// Every file `simulate` writes: a folder holding only these is an earlier run, rerun into.
+const OUTPUT_FILES: [&str; 6] = [
+    "timeseries.csv",
+    "pitch.png",
+    "pitch.svg",
+    "depth_speed.png",
+    "depth_speed.svg",
+    "summary.txt",
+];
+
 pub fn run(req: &Request) -> Result<ExitCode, Failure> {
     // Validate both inputs before touching the file system, so that a typo costs nothing.
     let (vehicle, vehicle_origin) = load_vehicle(req.vehicle.as_deref())?;
@@ -42,9 +52,7 @@ pub fn run(req: &Request) -> Result<ExitCode, Failure> {
         .out
         .clone()
         .unwrap_or_else(|| Path::new("out").join(&scenario.name));
-    fs::create_dir_all(&out_dir)
-        .with_context(|| format!("cannot create the output folder {}", out_dir.display()))
-        .run_failed()?;
+    prepare_out_dir(&out_dir, &OUTPUT_FILES)?;
 
     let progress = progress_bar(format!("simulating {}", scenario.name));
     let started = Instant::now();

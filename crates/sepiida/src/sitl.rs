@@ -19,7 +19,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
-use crate::output::{PROGRESS_STEPS, progress_bar, write_csv};
+use crate::output::{PROGRESS_STEPS, fresh_run_dir, progress_bar, write_csv};
 use anyhow::{Context, anyhow};
 use clap::Args;
 use sepiida_fsw::abort::Warning;
@@ -43,9 +43,8 @@ Exit status:
   4  the run worked but the mission did not complete: the flight software aborted it
      (the summary and the log say why), or the time cap came first";
 
-/// The status of a run whose mission aborted: the run itself worked, so not 1; scripts that
-/// inject faults expect it.
-const EXIT_ABORTED: u8 = 4;
+/// The flight log's name in the output folder.
+const LOG: &str = "flight.mcap";
 
 #[derive(Debug, Args)]
 pub struct SitlArgs {
@@ -75,8 +74,9 @@ pub struct SitlArgs {
     /// status line every second, instead of running as fast as possible.
     #[arg(long)]
     realtime: bool,
-    /// Output folder, created if missing [default: out/sitl-<mission name>]. Refused if it
-    /// already holds a flight.mcap: logs are never overwritten.
+    /// Output folder, created if missing [default: out/sitl-<mission name>, or
+    /// out/sitl-<mission name>-2, -3, … when that holds a log: a fresh folder per run].
+    /// Refused if it already holds a flight.mcap: logs are never overwritten.
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
     /// Leave out the PNG/SVG figures.
@@ -91,16 +91,28 @@ pub fn run(a: SitlArgs) -> Result<ExitCode, Failure> {
     let mission = setup::load_mission(&a.mission, &vehicle, &params)?;
 
     // The mission name is validated to letters, digits, '-' and '_': a safe folder name.
-    let out_dir = a
-        .out
-        .clone()
-        .unwrap_or_else(|| Path::new("out").join(format!("sitl-{}", mission.name)));
-    let log_path = out_dir.join("flight.mcap");
+    // Without --out each run gets a folder of its own, so a second run of the same mission
+    // never meets the first one's log.
+    let out_dir = match &a.out {
+        Some(dir) => dir.clone(),
+        None => fresh_run_dir(
+            &Path::new("out").join(format!("sitl-{}", mission.name)),
+            LOG,
+        ),
+    };
+    let log_path = out_dir.join(LOG);
     if log_path.exists() {
         return Err(anyhow!(
-            "{} already exists: choose another --out, or move or delete that log yourself \
-             (flight logs are never overwritten)",
+            "{} already exists: flight logs are never overwritten; choose another --out, or \
+             leave --out out for a fresh folder per run",
             log_path.display()
+        ))
+        .bad_input();
+    }
+    if out_dir.exists() && !out_dir.is_dir() {
+        return Err(anyhow!(
+            "--out {}: is a file, not a folder; give a folder (created if missing)",
+            out_dir.display()
         ))
         .bad_input();
     }
@@ -259,8 +271,12 @@ pub fn run(a: SitlArgs) -> Result<ExitCode, Failure> {
         .with_context(|| format!("cannot write {}", summary_path.display()))
         .run_failed()?;
     print!("{text}");
-    Ok(match end {
-        SitlEnd::Complete => ExitCode::SUCCESS,
-        SitlEnd::AbortedAndSurfaced(_) | SitlEnd::TimeCap(_) => ExitCode::from(EXIT_ABORTED),
-    })
+    // A mission that aborted is status 4: the run itself worked, so not 1; scripts that
+    // inject faults expect it.
+    match end {
+        SitlEnd::Complete => Ok(ExitCode::SUCCESS),
+        SitlEnd::AbortedAndSurfaced(_) | SitlEnd::TimeCap(_) => Err(Failure::MissionIncomplete(
+            summary::end_text(&end, time_cap_s),
+        )),
+    }
 }

@@ -10,10 +10,6 @@ use sepiida_model::{SteadyGlide, Vehicle};
 use crate::failure::{Classify, Failure};
 use crate::inputs::{Origin, load_vehicle};
 
-/// Exit status when the glide exists but the vehicle lacks stroke, bladder or envelope for
-/// it: distinct from a bad request (2) so that a script sweeping glides can tell them apart.
-const NOT_FLYABLE: u8 = 3;
-
 pub fn run(
     glide_angle_deg: f64,
     speed_m_s: f64,
@@ -24,11 +20,13 @@ pub fn run(
     let glide =
         SteadyGlide::solve(&vehicle, glide_angle_deg.to_radians(), speed_m_s).bad_input()?;
     print!("{}", report(&vehicle, &origin, &glide));
-    Ok(if glide.is_flyable() {
-        ExitCode::SUCCESS
+    // Status 3, not 2, when the vehicle lacks stroke, bladder or envelope for a glide that
+    // exists: a script sweeping glides can tell that from a bad request.
+    if glide.is_flyable() {
+        Ok(ExitCode::SUCCESS)
     } else {
-        ExitCode::from(NOT_FLYABLE)
-    })
+        Err(Failure::NotFlyable(shortfalls(&glide)))
+    }
 }
 
 /// The numbers of a steady glide, one per line, then one "NOT FLYABLE" line per shortfall.
@@ -52,19 +50,32 @@ pub fn report(vehicle: &Vehicle, origin: &Origin, g: &SteadyGlide) -> String {
     let (sin_xi, cos_xi) = g.glide_path_rad.sin_cos();
     // Writing to a String cannot fail; the results are ignored rather than unwrapped.
     let _ = writeln!(s, "Steady glide of {} ({origin})", vehicle.name);
+    // The verdict comes before the numbers: a glide the vehicle cannot fly has numbers
+    // (r_m of metres, PWM in the thousands) that only make sense read as a shortfall.
+    for shortfall in &g.shortfalls {
+        let _ = writeln!(s, "NOT FLYABLE: {shortfall}");
+    }
+    let beyond_stroke = !(0.0..=mv.stroke_m).contains(&g.r_m);
+    let outside = |yes: bool| {
+        if yes {
+            " — OUTSIDE the vehicle's range"
+        } else {
+            ""
+        }
+    };
     let mut line = |label: &str, value: String| {
         let _ = writeln!(s, "  {label:<20} {value}");
     };
     line(
         "glide path ξ",
-        format!("{:.1} deg ({direction})", g.glide_path_rad.to_degrees()),
+        format!("{:.2} deg ({direction})", g.glide_path_rad.to_degrees()),
     );
     line("speed V", format!("{:.3} m/s", g.speed_m_s));
     line(
         "angle of attack α",
-        format!("{:.1} deg", g.alpha_rad.to_degrees()),
+        format!("{:.2} deg", g.alpha_rad.to_degrees()),
     );
-    line("pitch θ", format!("{:.1} deg", g.pitch_rad.to_degrees()));
+    line("pitch θ", format!("{:.2} deg", g.pitch_rad.to_degrees()));
     line(
         "net heaviness m0",
         format!("{:.3} kg ({heaviness})", g.net_heaviness_kg),
@@ -72,9 +83,10 @@ pub fn report(vehicle: &Vehicle, origin: &Origin, g: &SteadyGlide) -> String {
     line(
         "bladder volume",
         format!(
-            "{bladder_cm3:.1} cm³ ({:+.1} cm³ from neutral {neutral_cm3:.1} cm³; holds 0–{:.0} cm³)",
+            "{bladder_cm3:.1} cm³ ({:+.1} cm³ from neutral {neutral_cm3:.1} cm³; holds 0–{:.0} cm³){}",
             bladder_cm3 - neutral_cm3,
-            vehicle.bladder.capacity_m3 * 1e6
+            vehicle.bladder.capacity_m3 * 1e6,
+            outside(!(0.0..=vehicle.bladder.capacity_m3).contains(&g.bladder_m3))
         ),
     );
     line(
@@ -87,18 +99,20 @@ pub fn report(vehicle: &Vehicle, origin: &Origin, g: &SteadyGlide) -> String {
     line(
         "r_m",
         format!(
-            "{:.2} cm (stroke 0–{:.2} cm)",
+            "{:.2} cm (stroke 0–{:.2} cm){}",
             g.r_m * 100.0,
-            mv.stroke_m * 100.0
+            mv.stroke_m * 100.0,
+            outside(beyond_stroke)
         ),
     );
     line(
         "PWM",
         format!(
-            "{:.1} counts (rounded {:.0}; range 0–{:.0})",
+            "{:.1} counts (rounded {:.0}; range 0–{:.0}){}",
             g.pwm,
             g.pwm.round(),
-            mv.pwm_max
+            mv.pwm_max,
+            outside(beyond_stroke)
         ),
     );
     line(
@@ -112,10 +126,13 @@ pub fn report(vehicle: &Vehicle, origin: &Origin, g: &SteadyGlide) -> String {
             g.speed_m_s * sin_xi
         ),
     );
-    for shortfall in &g.shortfalls {
-        let _ = writeln!(s, "NOT FLYABLE: {shortfall}");
-    }
     s
+}
+
+/// The shortfalls on one line, for the exit-status line.
+fn shortfalls(g: &SteadyGlide) -> String {
+    let all: Vec<String> = g.shortfalls.iter().map(ToString::to_string).collect();
+    all.join("; ")
 }
 
 #[cfg(test)]
@@ -124,7 +141,7 @@ mod tests {
     use sepiida_model::PAPER_VEHICLE_TOML;
 
     #[test]
-    fn report_labels_line_up_and_shortfalls_follow_the_numbers() {
+    fn report_labels_line_up_and_shortfalls_come_before_the_numbers() {
         let vehicle = Vehicle::from_toml_str(PAPER_VEHICLE_TOML).unwrap();
         let glide = SteadyGlide::solve(&vehicle, (-30f64).to_radians(), 1.5).unwrap();
         assert!(!glide.is_flyable());
@@ -135,8 +152,35 @@ mod tests {
             let chars: Vec<char> = l.chars().collect();
             assert!(chars[22] == ' ' && chars[23] != ' ', "misaligned: {l:?}");
         }
-        let last = lines.last().unwrap();
-        assert!(last.starts_with("NOT FLYABLE: "), "{text}");
+        // Right after the title, before any number.
+        assert!(lines[1].starts_with("NOT FLYABLE: "), "{text}");
         assert!(text.contains("bladder"), "{text}");
+        assert!(
+            shortfalls(&glide).contains("bladder"),
+            "{}",
+            shortfalls(&glide)
+        );
+    }
+
+    #[test]
+    fn a_vertical_dive_says_not_flyable_first_and_marks_the_impossible_numbers() {
+        let vehicle = Vehicle::from_toml_str(PAPER_VEHICLE_TOML).unwrap();
+        let glide = SteadyGlide::solve(&vehicle, (-90f64).to_radians(), 0.3).unwrap();
+        let text = report(&vehicle, &Origin("test".into()), &glide);
+        let first_number = text.find("glide path").unwrap();
+        let verdict = text.find("NOT FLYABLE").expect("not flyable");
+        assert!(verdict < first_number, "{text}");
+        let r_m = text.lines().find(|l| l.contains("r_m  ")).unwrap();
+        assert!(r_m.ends_with("OUTSIDE the vehicle's range"), "{r_m}");
+    }
+
+    #[test]
+    fn angles_print_to_a_hundredth_of_a_degree() {
+        let vehicle = Vehicle::from_toml_str(PAPER_VEHICLE_TOML).unwrap();
+        let glide = SteadyGlide::solve(&vehicle, (-30f64).to_radians(), 0.3).unwrap();
+        let text = report(&vehicle, &Origin("test".into()), &glide);
+        // docs/model.md §5: α = 4.21°, θ = −25.79° for the paper vehicle.
+        assert!(text.contains("4.21 deg"), "{text}");
+        assert!(text.contains("-25.79 deg"), "{text}");
     }
 }

@@ -29,7 +29,7 @@ pub fn mission_upload(
         // Catch a typo before it goes over a slow link. The parameters are the defaults:
         // the vehicle checks again against the ones in force there, and has the last word.
         let (vehicle, origin) =
-            load_vehicle(vehicle_file).map_err(|f| Fail::bad_input(anyhow!("{:#}", f.error())))?;
+            load_vehicle(vehicle_file).map_err(|f| Fail::bad_input(anyhow!("{:#}", f)))?;
         Mission::from_toml_str(&text, &vehicle, Registry::default().values())
             .with_context(|| {
                 format!(

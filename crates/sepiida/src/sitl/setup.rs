@@ -105,7 +105,7 @@ mod tests {
             value: 9.0,
         }];
         let e = load_params(None, &sets).unwrap_err();
-        let text = format!("{:#}", e.error());
+        let text = format!("{:#}", e);
         assert!(text.contains("PIT_KP"), "{text}");
         assert!(text.contains("[0, 2] m/rad"), "{text}");
     }

@@ -2,8 +2,7 @@
 
 use std::fs;
 
-mod common;
-use common::*;
+use crate::common::*;
 const PAPER_VEHICLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../vehicles/sepiida.toml");
 const ROGUE_VEHICLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../vehicles/rogue.toml");
 const PAPER_SCENARIOS: [&str; 4] = [
@@ -279,6 +278,58 @@ fn same_inputs_give_identical_time_series() {
     assert!(csv("a") == csv("b"), "two runs of fig18 differ");
 }
 
+// simulate: the output folder
+
+#[test]
+fn simulate_reruns_into_its_own_folder() {
+    let dir = Scratch::new("rerun");
+    for _ in 0..2 {
+        let o = sepiida(&["simulate", "fig18-mass-steps", "--no-plots"], dir.path());
+        assert_status(&o, 0);
+    }
+    assert!(dir.join("out/fig18-mass-steps/timeseries.csv").exists());
+}
+
+#[test]
+fn simulate_never_writes_into_a_folder_holding_other_files() {
+    let dir = Scratch::new("foreign");
+    let out = dir.join("mine");
+    fs::create_dir_all(&out).unwrap();
+    fs::write(out.join("notes.txt"), "keep me").unwrap();
+    fs::write(out.join("timeseries.csv"), "my own data").unwrap();
+    let o = sepiida(
+        &["simulate", "--no-plots", "--out", out.to_str().unwrap()],
+        dir.path(),
+    );
+    assert_status(&o, 2);
+    let err = stderr(&o);
+    assert!(
+        err.contains("notes.txt") && err.contains("empty or new folder"),
+        "{err}"
+    );
+    assert_eq!(
+        fs::read_to_string(out.join("timeseries.csv")).unwrap(),
+        "my own data"
+    );
+}
+
+#[test]
+fn simulate_out_naming_a_file_is_refused_as_such() {
+    let dir = Scratch::new("out-is-file");
+    let file = dir.write("taken", "mine");
+    let o = sepiida(
+        &["simulate", "--no-plots", "--out", file.to_str().unwrap()],
+        dir.path(),
+    );
+    assert_status(&o, 2);
+    assert!(
+        stderr(&o).contains("is a file, not a folder"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!stderr(&o).contains("os error"), "{}", stderr(&o));
+}
+
 // ---------------------------------------------------------------------------------------
 // simulate: bad inputs, exit status 2, the file named first
 
@@ -445,9 +496,11 @@ fn trim_of_rogue_matches_leonard_and_graver() {
     );
     assert_status(&o, 0);
     let text = stdout(&o);
-    assert!(text.contains("6.3"), "{text}");
-    assert_eq!(number_after(&text, "angle of attack α"), 6.3, "{text}");
-    assert_eq!(number_after(&text, "pitch θ"), -23.7, "{text}");
+    // Published to 0.1° (Leonard & Graver: α 6.3°, θ −23.7°); we print 0.01°.
+    let alpha = number_after(&text, "angle of attack α");
+    let theta = number_after(&text, "pitch θ");
+    assert!((alpha - 6.3).abs() <= 0.05, "{text}");
+    assert!((theta - -23.7).abs() <= 0.05, "{text}");
 }
 
 #[test]
@@ -475,10 +528,18 @@ fn trim_too_fast_for_the_bladder_is_not_flyable() {
         .filter(|l| l.starts_with("NOT FLYABLE: "))
         .collect();
     assert!(shortfalls.iter().any(|l| l.contains("bladder")), "{text}");
-    // The numbers still come first, so the user sees what the glide would need.
+    // The verdict comes first: the numbers of an unflyable glide read as its shortfall.
     assert!(
-        text.find("angle of attack") < text.find("NOT FLYABLE"),
+        text.find("NOT FLYABLE") < text.find("angle of attack"),
         "{text}"
+    );
+    // And the exit status says why on the last line.
+    let err = stderr(&o);
+    let last = err.lines().last().unwrap_or_default();
+    assert!(
+        last.starts_with("exit status 3: the vehicle cannot fly this glide: ")
+            && last.contains("bladder"),
+        "{err}"
     );
 }
 

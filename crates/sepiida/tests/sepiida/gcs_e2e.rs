@@ -12,8 +12,7 @@ use std::time::Duration;
 
 use sepiida_log::read_log;
 
-mod common;
-use common::*;
+use crate::common::*;
 const MISSION: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
     "/../../missions/pitch-sine-pid.toml"

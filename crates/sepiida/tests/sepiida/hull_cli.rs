@@ -4,8 +4,7 @@
 
 use std::fs;
 
-mod common;
-use common::*;
+use crate::common::*;
 const PAPER_VEHICLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../vehicles/sepiida.toml");
 const FIG15: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),

@@ -2,6 +2,10 @@
 //! installed by `.ci/run`) lists and sets parameters and sends commands, through
 //! tests/py/pymavlink_client.py. The script checks each answer and exits non-zero on the
 //! first that is wrong.
+//!
+//! The second test tier: ignored in a plain `cargo test` (a machine with only Rust), run by
+//! `.ci/run` with `-- --ignored` after it installs pymavlink; the README gives the local
+//! command.
 
 use std::io::{BufRead, BufReader, Read};
 use std::path::PathBuf;
@@ -9,7 +13,8 @@ use std::process::{Child, Command, Stdio};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
-const BIN: &str = env!("CARGO_BIN_EXE_sepiida");
+use crate::common::BIN;
+
 const SCRIPT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/py/pymavlink_client.py");
 
 /// `python3`, or the interpreter `SEPIIDA_PYTHON` names (a virtual environment's).
@@ -27,9 +32,10 @@ impl Drop for Killed {
 }
 
 #[test]
+#[ignore = "needs python3 with pymavlink; run by .ci/run"]
 fn pymavlink_lists_and_sets_parameters_and_sends_commands() {
-    // Missing pymavlink is a failure, not a skip: this test is the evidence that a
-    // standard client works, and CI installs it.
+    // Missing pymavlink is a failure, not a skip: whoever runs the ignored tier asked for
+    // this test, which is the evidence that a standard client works, and CI installs it.
     let probe = Command::new(python())
         .args(["-c", "import pymavlink; print(pymavlink.__version__)"])
         .output();

@@ -1,8 +1,8 @@
 //! `sepiida-onboard --sim` (= `sepiida fly --sim`) under a flood of 10 000 datagrams a
-//! second for 10 s: valid heartbeats from a ground station, parameter reads, unknown messages, truncated frames and
-//! garbage. The control loop must keep every deadline and the log must hold every cycle;
-//! afterwards the link still answers. (Its own test binary: it needs the machine's cores to
-//! itself for the 16 s it runs.)
+//! second for 10 s: valid heartbeats from a ground station, parameter reads, unknown
+//! messages, truncated frames and garbage. The control loop must keep every deadline and the
+//! log must hold every cycle; afterwards the link still answers. (It holds the machine's
+//! cores to itself for the 16 s it runs: `common::the_cores_to_itself`.)
 
 use std::io::{BufRead, BufReader, Read};
 use std::net::{SocketAddr, UdpSocket};
@@ -16,7 +16,7 @@ use sepiida_link::mavlink::dialects::common::*;
 use sepiida_link::mavlink::{MavHeader, write_v2_msg};
 use sepiida_log::read_log;
 
-const BIN: &str = env!("CARGO_BIN_EXE_sepiida-onboard");
+use crate::common::{BIN, the_cores_to_itself};
 /// Ten seconds of flood, in 10 ms batches of 100 datagrams.
 const BATCHES: u32 = 1000;
 const BATCH: Duration = Duration::from_millis(10);
@@ -163,6 +163,7 @@ fn link_answers(sock: &UdpSocket, vehicle: SocketAddr) -> bool {
 
 #[test]
 fn a_flood_of_ten_thousand_datagrams_a_second_misses_no_deadline_and_loses_no_record() {
+    let _cores = the_cores_to_itself();
     let dir = scratch();
     let mut child = Command::new(BIN)
         .args(["--sim", "--listen", "127.0.0.1:0", "--duration", "16"])

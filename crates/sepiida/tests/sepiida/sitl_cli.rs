@@ -7,8 +7,7 @@ use std::time::Instant;
 
 use sepiida_log::read_log;
 
-mod common;
-use common::*;
+use crate::common::*;
 
 fn mission(name: &str) -> String {
     format!("{}/../../missions/{name}", env!("CARGO_MANIFEST_DIR"))
@@ -107,6 +106,14 @@ fn yo_with_a_leak_aborts_exits_4_and_logs_one_leak_abort() {
         &dir,
     );
     assert_eq!(o.status.code(), Some(4), "{}", stderr(&o));
+    // The last line says why the status is 4.
+    let err = stderr(&o);
+    assert!(
+        err.lines().last().is_some_and(
+            |l| l.starts_with("exit status 4: the mission did not complete: aborted: LEAK")
+        ),
+        "{err}"
+    );
     let summary = stdout(&o);
     assert!(
         summary_value(&summary, "ended").starts_with("aborted: LEAK"),
@@ -312,6 +319,46 @@ fn an_existing_flight_log_is_never_overwritten() {
         b"a precious log"
     );
     assert!(!out.join("summary.txt").exists());
+}
+
+#[test]
+fn without_out_each_run_gets_a_fresh_folder_and_the_first_log_stays() {
+    let dir = Scratch::new("fresh-folder");
+    let args = ["sitl", &mission("pitch-sine-pid.toml"), "--no-plots"];
+    let first = sepiida(&args, &dir);
+    assert_status(&first, 0);
+    let log = dir.join("out/sitl-pitch-sine-pid/flight.mcap");
+    let before = fs::read(&log).unwrap();
+    let second = sepiida(&args, &dir);
+    assert_status(&second, 0);
+    assert!(
+        stdout(&second).contains("sitl-pitch-sine-pid-2"),
+        "{}",
+        stdout(&second)
+    );
+    assert!(dir.join("out/sitl-pitch-sine-pid-2/flight.mcap").exists());
+    assert_eq!(
+        fs::read(&log).unwrap(),
+        before,
+        "the first log is untouched"
+    );
+}
+
+#[test]
+fn out_naming_a_file_is_refused_as_such() {
+    let dir = Scratch::new("out-file");
+    let file = dir.write("taken", "mine");
+    let e = refused(
+        &[
+            "sitl",
+            &mission("yo-2-8m.toml"),
+            "--out",
+            file.to_str().unwrap(),
+        ],
+        &dir,
+    );
+    assert!(e.contains("is a file, not a folder"), "{e}");
+    assert_eq!(fs::read_to_string(&file).unwrap(), "mine");
 }
 
 #[test]

@@ -1,13 +1,14 @@
 //! `sepiida-onboard --hardware` (= `sepiida fly --hardware`) on a machine that is not the
 //! vehicle: every way it can refuse to start is a clean exit with status 2 and a message
-//! naming what is wrong, before a socket is bound or a log created. (The self-test on mocked buses is a unit test of the
-//! onboard library, `preflight`, since it needs the drivers' generic buses.)
+//! naming what is wrong, before a socket is bound or a log created. (The self-test on
+//! mocked buses is a unit test of the onboard library, `preflight`, since it needs the
+//! drivers' generic buses.)
 
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-const BIN: &str = env!("CARGO_BIN_EXE_sepiida-onboard");
+use crate::common::{BIN, sharing_the_cores};
 
 fn repo(path: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -23,6 +24,7 @@ fn scratch(name: &str) -> PathBuf {
 }
 
 fn fly(dir: &Path, args: &[&str]) -> Output {
+    let _cores = sharing_the_cores();
     Command::new(BIN)
         .args(args)
         .arg("--data-dir")

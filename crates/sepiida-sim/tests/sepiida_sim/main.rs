@@ -1,0 +1,7 @@
+//! `sepiida-sim`'s integration tests, one test binary: the paper's open-loop experiments,
+//! physics checks, scenario files and the flight software flown in lockstep SITL.
+
+mod paper_scenarios;
+mod physics;
+mod scenario_file;
+mod sitl;
