@@ -1,22 +1,33 @@
-//! The link's defences and stock-client protocols (issue 14): the work budget inside a
+//! `sepiida-link`'s integration tests, one test binary: a vehicle link and a ground link
+//! joined by a lossy in-memory channel (`common`), driven through telemetry, commands,
+//! parameters, missions, logs, signing, floods and malformed input.
+//!
+//! Issue 14 adds the link's defences and stock-client protocols: the work budget inside a
 //! datagram, replies to the requester only and streamed at a bounded rate, signing time
 //! rules (no replay after a restart, no lock-out by a clock far ahead), the signed-only
 //! option, the mission-item and LOG_* protocols, FTP bursts, CRCs and sessions, and the
 //! ground's CRC check before a resume.
 
-#[path = "../common/mod.rs"]
-mod common;
-
 mod amplification;
 mod budget;
+mod commands;
+mod common;
 mod crc_resume;
+mod flood;
 mod ftp_burst;
 mod future_clock;
+mod fuzz_lite;
+mod logs;
 mod logs_protocol;
+mod mission;
 mod missions;
+mod params;
 mod params_errors;
 mod replay_after_restart;
+mod robustness;
 mod signed_only;
+mod signing;
+mod telemetry;
 
 use sepiida_link::Decoder;
 use sepiida_link::mavlink::dialects::common::*;

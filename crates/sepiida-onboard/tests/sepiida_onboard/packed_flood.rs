@@ -10,7 +10,8 @@ use sepiida_link::Decoder;
 use sepiida_link::mapping::{chars, text_of};
 use sepiida_link::mavlink::dialects::common::*;
 
-use super::{Vehicle, frame, scratch, summary_number, summary_value};
+use super::common::the_cores_to_itself;
+use super::vehicle::{Vehicle, frame, scratch, summary_number, summary_value};
 
 /// Datagrams per port per second, and how long.
 const PER_PORT_HZ: u32 = 100;
@@ -70,6 +71,8 @@ fn link_answers(sock: &UdpSocket, vehicle: std::net::SocketAddr) -> Option<Durat
 
 #[test]
 fn packed_datagrams_from_four_ports_cost_no_deadline_and_leave_no_backlog() {
+    // Its failure is a missed control deadline: no other test's process runs meanwhile.
+    let _cores = the_cores_to_itself();
     let dir = scratch("packed");
     let v = Vehicle::start(&dir, &["--duration", "6", "--gcs", "127.0.0.1:9"]);
     let datagram = packed();

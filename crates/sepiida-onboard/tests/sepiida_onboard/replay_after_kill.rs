@@ -8,7 +8,8 @@ use std::time::{Duration, Instant};
 use sepiida_link::mavlink::dialects::common::*;
 use sepiida_link::{Decoder, GroundConfig, GroundLink, SignatureClock, SigningKey, SigningSetup};
 
-use super::{Vehicle, scratch};
+use super::common::sharing_the_cores;
+use super::vehicle::{Vehicle, scratch};
 
 const MISSION: &str = r#"
 [mission]
@@ -59,6 +60,7 @@ fn listen(sock: &UdpSocket, wait: Duration) -> (Vec<MavResult>, Vec<u32>) {
 
 #[test]
 fn a_signed_mission_start_replayed_after_kill_9_and_restart_is_refused() {
+    let _cores = sharing_the_cores();
     let dir = scratch("replay");
     let key = SigningKey::from_bytes(*b"sepiida-onboard-replay-test-key!");
     let key_path = dir.join("key.hex");

@@ -8,7 +8,7 @@ use std::process::Stdio;
 use std::time::{Duration, Instant};
 
 use super::common::Scratch;
-use super::{Fly, ok};
+use super::fly::{Fly, ok};
 
 fn log_name(fly: &Fly, dir: &std::path::Path) -> String {
     let logs = ok(&fly.gcs(&["log", "list"], dir));

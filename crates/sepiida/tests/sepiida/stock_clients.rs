@@ -11,8 +11,8 @@ use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use super::Fly;
 use super::common::Scratch;
+use super::fly::Fly;
 
 const PY: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/py");
 

@@ -1,6 +1,6 @@
 //! Mission upload (validated on the vehicle before it is accepted) and download, over FTP.
 
-mod common;
+use super::common;
 
 use common::{Bench, Dir, HOLD_MISSION};
 use sepiida_link::ftp::MISSION_PATH;

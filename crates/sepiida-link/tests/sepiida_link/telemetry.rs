@@ -1,7 +1,7 @@
 //! HEARTBEAT and telemetry: what the vehicle encodes, decoded by our ground side and by the
 //! `mavlink` crate's own reader.
 
-mod common;
+use super::common;
 
 use common::record;
 use sepiida_fsw::Event;

@@ -3,7 +3,7 @@
 //! mutated mission texts through the upload validator. The property is "no panic, bounded
 //! buffer"; the cargo-fuzz targets in `fuzz/` search the same code without a bound.
 
-mod common;
+use super::common;
 
 use sepiida_link::frame::MAX_FRAME_LEN;
 use sepiida_link::mapping::chars;
@@ -191,9 +191,9 @@ fn two_hundred_thousand_frames_through_the_vehicle_link() {
 fn twenty_thousand_mutated_missions_through_the_validator() {
     let seeds = [
         common::HOLD_MISSION,
-        include_str!("../../../missions/yo-2-8m.toml"),
-        include_str!("../../../missions/dive-and-surface.toml"),
-        include_str!("../../../missions/pitch-sine-pid.toml"),
+        include_str!("../../../../missions/yo-2-8m.toml"),
+        include_str!("../../../../missions/dive-and-surface.toml"),
+        include_str!("../../../../missions/pitch-sine-pid.toml"),
     ];
     let fsw = common::fsw();
     for s in seeds {

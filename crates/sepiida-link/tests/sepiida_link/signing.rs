@@ -2,7 +2,7 @@
 //! accepted; signatures checked against an independent SHA-256 and against the `mavlink`
 //! crate's own signing; key files and the signature clock.
 
-mod common;
+use super::common;
 
 use common::{Bench, HOLD_MISSION, key};
 use sepiida_fsw::Mission;

@@ -1,7 +1,7 @@
 //! A flood at the state-machine level: 100 000 messages through the vehicle link in a
 //! loop. Times are printed (run with `--nocapture`, ideally `--release`), never asserted.
 
-mod common;
+use super::common;
 
 use common::Bench;
 use sepiida_link::mapping::chars;

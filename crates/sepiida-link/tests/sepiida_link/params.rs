@@ -1,6 +1,6 @@
 //! The parameter protocol over the flight software's registry.
 
-mod common;
+use super::common;
 
 use common::{Bench, Dir};
 use sepiida_fsw::params::SPECS;

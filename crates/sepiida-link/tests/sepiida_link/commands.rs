@@ -1,7 +1,7 @@
 //! COMMAND_LONG and COMMAND_ACK: start, stop, abort, set mode, message requests, and the
 //! refusals with their reasons.
 
-mod common;
+use super::common;
 
 use common::{Bench, HOLD_MISSION};
 use sepiida_fsw::{Mission, Mode};

@@ -1,7 +1,7 @@
 //! A byte stream with garbage, truncated, corrupted, unknown and malformed frames: the good
 //! frames come through, every bad one is counted, nothing panics.
 
-mod common;
+use super::common;
 
 use sepiida_link::frame::MAX_FRAME_LEN;
 use sepiida_link::mavlink::dialects::common::*;

@@ -1,7 +1,7 @@
 //! Log listing and download over FTP, resumed after a dropped link, bytes identical and
 //! readable as a flight log.
 
-mod common;
+use super::common;
 
 use common::{Bench, Dir, record};
 use sepiida_link::ftp::{DirEntry, LOG_DIR};
