@@ -14,7 +14,7 @@ use mavlink::{MAVLinkV2MessageRaw, MavHeader, MavlinkVersion, Message};
 /// MAVLink 1 start-of-frame marker.
 const STX_V1: u8 = 0xFE;
 /// MAVLink 2 start-of-frame marker.
-const STX_V2: u8 = 0xFD;
+pub(crate) const STX_V2: u8 = 0xFD;
 /// The only incompatibility flag we understand; a frame with any other is dropped, as the
 /// MAVLink 2 specification requires.
 const IFLAG_SIGNED: u8 = 0x01;

@@ -178,6 +178,10 @@ pub fn run(a: FlyArgs) -> Result<ExitCode, Failure> {
         ),
     ]);
 
+    if let Some(w) = exposure_warning(a.listen, signing.is_some()) {
+        eprintln!("{w}");
+    }
+
     if let Some(device_file) = &a.hardware {
         let pf = preflight::preflight(
             device_file,
@@ -238,6 +242,20 @@ fn load_params(file: Option<&Path>, dir: &DataDir) -> Result<(Registry, String),
         )),
         None => Ok((Registry::default(), "defaults".to_string())),
     }
+}
+
+/// The warning for a link that anyone on a network can command: a listening address
+/// beyond loopback (0.0.0.0 is every interface) and no key. None when the address is
+/// loopback or a key is set (issue 14, item 9).
+pub fn exposure_warning(listen: SocketAddr, signed: bool) -> Option<String> {
+    if signed || listen.ip().is_loopback() {
+        return None;
+    }
+    Some(format!(
+        "warning: listening on {listen}, beyond loopback, without --key: anyone who can reach \
+         this address can arm the vehicle, start a mission and change its parameters; give \
+         `sepiida fly` and `sepiida gcs` the same --key (docs/deployment.md, \"Link and key\")"
+    ))
 }
 
 /// The one line a supervisor or test waits for, flushed at once (stdout is a pipe there).
@@ -303,6 +321,9 @@ fn fly<P: Plant>(
         allow_unsigned_reads: !a.signed_only,
         ..VehicleConfig::default()
     });
+    // The configured ground station's frames have a budget lane of their own: a flood from
+    // other ports cannot crowd out the operator's commands (issue 14, item 3).
+    link.prefer(a.gcs);
     if let Some(ts) = link.timestamp_to_persist() {
         // Saved before the first frame is signed: a crash in the first interval must not
         // let the next start reuse this flight's timestamps.
@@ -377,5 +398,31 @@ fn load_saved_mission(dir: &DataDir, fsw: &mut FlightSoftware) {
     }) {
         Ok(name) => eprintln!("mission {name} loaded from {}", path.display()),
         Err(e) => eprintln!("warning: {} not loaded: {e}", path.display()),
+    }
+}
+
+#[cfg(test)]
+mod exposure_tests {
+    use super::exposure_warning;
+
+    #[test]
+    fn an_unsigned_link_beyond_loopback_is_warned_about_and_nothing_else() {
+        let any = "0.0.0.0:14555".parse().unwrap();
+        let lan = "192.168.4.1:14555".parse().unwrap();
+        let v6 = "[::]:14555".parse().unwrap();
+        for addr in [any, lan, v6] {
+            let w = exposure_warning(addr, false).expect("a warning");
+            assert!(w.starts_with("warning: listening on "), "{w}");
+            assert!(w.contains("without --key"), "{w}");
+        }
+        for addr in ["127.0.0.1:14555", "127.0.0.1:0", "[::1]:14555"] {
+            assert_eq!(
+                exposure_warning(addr.parse().unwrap(), false),
+                None,
+                "{addr}"
+            );
+        }
+        assert_eq!(exposure_warning(any, true), None);
+        assert_eq!(exposure_warning(lan, true), None);
     }
 }

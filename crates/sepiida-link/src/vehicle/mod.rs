@@ -67,6 +67,13 @@ impl Default for TelemetryRates {
 /// bounded number of frames per datagram and per second, and the streams send a bounded
 /// number of frames per second to all peers together. What is over the budget is dropped
 /// unread and counted ([`LinkStats::over_budget_datagrams`]).
+///
+/// The per-second budget is kept in three lanes of `frames_per_s` each, so that a flood
+/// cannot starve the operator: peers that sent a frame valid under our key in the last
+/// minute, and the host's preferred peer ([`VehicleLink::prefer`]: the configured ground
+/// station), draw on the first; with a key, other datagrams that start with a signed frame
+/// draw on the second; everything else on the third. A flood of unsigned frames, from any
+/// number of ports, empties only the third.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LinkBudget {
     /// Candidate frames examined in one datagram at most (32: a router packs a few frames
@@ -227,6 +234,89 @@ impl TokenBucket {
     }
 }
 
+/// Peers that proved the key are remembered this long (s) for the budget's first lane…
+const KEY_HOLDER_S: f64 = 60.0;
+/// … at most this many (the peer table's size; the one heard least recently goes).
+const MAX_KEY_HOLDERS: usize = 8;
+
+/// Which per-second frame budget a datagram draws on (see [`LinkBudget`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Lane {
+    /// From a key holder or the preferred peer.
+    Trusted,
+    /// With a key: from anyone else, starting with a frame that says it is signed.
+    SignedLooking,
+    /// The rest.
+    Other,
+}
+
+/// The three lanes of the frame budget and who may use the first.
+#[derive(Debug, Clone)]
+struct Lanes<P> {
+    trusted: TokenBucket,
+    signed_looking: TokenBucket,
+    other: TokenBucket,
+    preferred: Option<P>,
+    /// Peers whose frame passed the signature check, and when (s, link time).
+    key_holders: Vec<(P, f64)>,
+}
+
+impl<P: Copy + PartialEq> Lanes<P> {
+    fn new(b: &LinkBudget) -> Self {
+        let bucket = || TokenBucket::new(b.frames_per_s, b.frame_burst);
+        Self {
+            trusted: bucket(),
+            signed_looking: bucket(),
+            other: bucket(),
+            preferred: None,
+            key_holders: Vec::with_capacity(MAX_KEY_HOLDERS),
+        }
+    }
+
+    /// The lane for a datagram from `from` at `now_s`, its bucket refilled. Looking at the
+    /// first frame's flags costs nothing; whether the signature is right is only known
+    /// after the budget allowed the frame to be examined.
+    fn lane(&mut self, now_s: f64, from: P, signing: bool, datagram: &[u8]) -> Lane {
+        self.key_holders
+            .retain(|&(_, t)| now_s.is_finite() && now_s - t < KEY_HOLDER_S && now_s >= t);
+        let lane = if self.preferred == Some(from) || self.key_holders.iter().any(|k| k.0 == from) {
+            Lane::Trusted
+        } else if signing
+            && datagram.first() == Some(&crate::frame::STX_V2)
+            && datagram.get(2).is_some_and(|flags| flags & 0x01 != 0)
+        {
+            Lane::SignedLooking
+        } else {
+            Lane::Other
+        };
+        self.bucket(lane).refill(now_s);
+        lane
+    }
+
+    fn bucket(&mut self, lane: Lane) -> &mut TokenBucket {
+        match lane {
+            Lane::Trusted => &mut self.trusted,
+            Lane::SignedLooking => &mut self.signed_looking,
+            Lane::Other => &mut self.other,
+        }
+    }
+
+    /// `from` sent a frame that passed the signature check at `now_s`.
+    fn key_holder(&mut self, now_s: f64, from: P) {
+        if let Some(k) = self.key_holders.iter_mut().find(|k| k.0 == from) {
+            k.1 = now_s;
+            return;
+        }
+        if self.key_holders.len() >= MAX_KEY_HOLDERS
+            && let Some(oldest) = (0..self.key_holders.len())
+                .min_by(|&a, &b| self.key_holders[a].1.total_cmp(&self.key_holders[b].1))
+        {
+            self.key_holders.swap_remove(oldest);
+        }
+        self.key_holders.push((from, now_s));
+    }
+}
+
 /// Same text kinds are not repeated faster than this (s): a failing sensor reports a
 /// fault every cycle, and 50 STATUSTEXT a second would drown the link.
 const REPEAT_TEXT_S: f64 = 5.0;
@@ -310,7 +400,7 @@ pub struct VehicleLink<P = ()> {
     text_id: u16,
     repeat_texts: Vec<RepeatText>,
     last_command: Option<LastCommand>,
-    frame_budget: TokenBucket,
+    frame_budget: Lanes<P>,
     streams: Streams<P>,
     persisted: Option<u64>,
     last_time_reply_s: f64,
@@ -366,7 +456,7 @@ impl<P: Copy + PartialEq> VehicleLink<P> {
             text_id: 0,
             repeat_texts: Vec::new(),
             last_command: None,
-            frame_budget: TokenBucket::new(b.frames_per_s, b.frame_burst),
+            frame_budget: Lanes::new(&b),
             streams: Streams::new(&b),
             persisted: None,
             last_time_reply_s: f64::NEG_INFINITY,
@@ -374,6 +464,13 @@ impl<P: Copy + PartialEq> VehicleLink<P> {
             msgs: Vec::new(),
             config,
         }
+    }
+
+    /// Give `peer` (the configured ground station) the frame budget's first lane, as if it
+    /// held the key: a flood from other addresses cannot crowd out its frames. Without a key
+    /// this is what keeps the operator's commands getting through.
+    pub fn prefer(&mut self, peer: P) {
+        self.frame_budget.preferred = Some(peer);
     }
 
     /// The counters.
@@ -431,12 +528,14 @@ impl<P: Copy + PartialEq> VehicleLink<P> {
         files: &mut dyn VehicleFiles,
         out: &mut Vec<Vec<u8>>,
     ) -> Received {
-        self.frame_budget.refill(now_s);
+        let lane = self
+            .frame_budget
+            .lane(now_s, from, self.decoder.signing(), datagram);
         let allowed = self
             .config
             .budget
             .frames_per_datagram
-            .min(self.frame_budget.available());
+            .min(self.frame_budget.bucket(lane).available());
         let mut frames = std::mem::take(&mut self.frames);
         frames.clear();
         let report = if allowed == 0 {
@@ -459,7 +558,10 @@ impl<P: Copy + PartialEq> VehicleLink<P> {
                 &mut frames,
             )
         };
-        self.frame_budget.take(report.candidates);
+        self.frame_budget.bucket(lane).take(report.candidates);
+        if self.decoder.signing() && frames.iter().any(|f| f.auth == Auth::Signed) {
+            self.frame_budget.key_holder(now_s, from);
+        }
         let mut received = Received {
             frames: frames.len(),
             signed: frames

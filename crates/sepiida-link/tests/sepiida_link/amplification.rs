@@ -173,3 +173,96 @@ fn unsigned_requests_never_take_a_signed_requesters_stream() {
         .count();
     assert!(to_operator > 50, "{to_operator} LOG_DATA to the operator");
 }
+
+/// Item 3: a flood past the frame budget cannot crowd out the operator's frames. With a key,
+/// a datagram that starts with a signed frame has a lane of its own (so a key holder's first
+/// frame gets in while unsigned ports flood), and a peer that proved the key another (so a
+/// flood of frames that only look signed cannot crowd it out either).
+#[test]
+fn floods_past_the_frame_budget_leave_the_key_holders_frames_their_own_lanes() {
+    let (mut h, mut ground) = signed_host();
+    let hb = MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+        mavtype: MavType::MAV_TYPE_GCS,
+        autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
+        ..HEARTBEAT_DATA::DEFAULT
+    });
+    let unsigned_hb = unsigned(0, &hb);
+    let frames_from = |h: &mut Host, t: f64, peer: Peer, d: &[u8]| {
+        let mut out = Vec::new();
+        h.link
+            .receive_from(t, peer, d, &mut h.fsw, &mut h.files, &mut out)
+            .frames
+    };
+    // 16 ports, 10 000 unsigned heartbeats in one instant: the budget is gone after 200.
+    let mut taken = 0;
+    for i in 0..10_000u32 {
+        taken += frames_from(&mut h, 0.0, 10 + (i % 16) as u8, &unsigned_hb);
+    }
+    assert_eq!(taken, LinkBudget::default().frame_burst as usize);
+    assert_eq!(
+        frames_from(&mut h, 0.0, 9, &unsigned_hb),
+        0,
+        "budget is gone"
+    );
+    // The operator's first signed heartbeat, from a new port, still gets in.
+    let signed_hb = ground.encode(0.0, &hb);
+    assert_eq!(frames_from(&mut h, 0.0, 1, &signed_hb), 1);
+    // Frames that only look signed (a wrong signature) empty the second lane…
+    let mut fake = ground.encode(0.0, &hb);
+    let last = fake.len() - 1;
+    fake[last] ^= 0xFF;
+    for i in 0..1000u32 {
+        assert_eq!(frames_from(&mut h, 0.0, 40 + (i % 16) as u8, &fake), 0);
+    }
+    let another = GroundLink::new(GroundConfig {
+        signing: Some(SigningSetup {
+            key: key(),
+            link_id: 6,
+            clock: SignatureClock::from_unix_s(unix_now()),
+        }),
+        ..GroundConfig::default()
+    })
+    .encode(0.0, &hb);
+    assert_eq!(
+        frames_from(&mut h, 0.0, 2, &another),
+        0,
+        "a new key holder waits for the second lane to refill"
+    );
+    // … but the operator, who proved the key, has the first.
+    for _ in 0..50 {
+        let f = ground.encode(0.0, &hb);
+        assert_eq!(frames_from(&mut h, 0.0, 1, &f), 1);
+    }
+}
+
+/// Item 3 without a key: the host's preferred peer (the configured ground station) has
+/// the first lane, so its frames get in whatever other ports send.
+#[test]
+fn without_a_key_the_preferred_peer_has_a_lane_of_its_own() {
+    let mut h = Host::new(VehicleConfig::default());
+    h.link.prefer(7);
+    let read = unsigned(0, &param_list());
+    let mut taken = 0;
+    for i in 0..10_000u32 {
+        let mut out = Vec::new();
+        taken += h
+            .link
+            .receive_from(
+                0.0,
+                10 + (i % 16) as u8,
+                &read,
+                &mut h.fsw,
+                &mut h.files,
+                &mut out,
+            )
+            .frames;
+    }
+    assert_eq!(taken, LinkBudget::default().frame_burst as usize);
+    for _ in 0..100 {
+        let mut out = Vec::new();
+        let r = h
+            .link
+            .receive_from(0.0, 7, &read, &mut h.fsw, &mut h.files, &mut out);
+        assert_eq!(r.frames, 1);
+    }
+}

@@ -13,6 +13,7 @@ use super::common::{self, BIN};
 pub struct Fly {
     child: Child,
     pub addr: String,
+    rest: Option<std::thread::JoinHandle<String>>,
 }
 
 impl Fly {
@@ -28,10 +29,12 @@ impl Fly {
             .expect("sepiida fly starts");
         let stdout = child.stdout.take().unwrap();
         let (tx, rx) = mpsc::channel();
-        std::thread::spawn(move || {
+        let rest = std::thread::spawn(move || {
             let mut lines = BufReader::new(stdout).lines();
             let _ = tx.send(lines.next());
-            for _ in lines {}
+            lines
+                .map_while(Result::ok)
+                .fold(String::new(), |s, l| s + &l + "\n")
         });
         let line = match rx.recv_timeout(Duration::from_secs(30)) {
             Ok(Some(Ok(line))) => line,
@@ -45,7 +48,20 @@ impl Fly {
             .unwrap_or_else(|| panic!("not `listening on ADDR`: {line:?}"))
             .trim()
             .to_string();
-        Fly { child, addr }
+        Fly {
+            child,
+            addr,
+            rest: Some(rest),
+        }
+    }
+
+    /// Wait for it to end (started with `--duration`); its standard output after the first
+    /// line: the summary.
+    pub fn wait(mut self) -> String {
+        let status = self.child.wait().expect("sepiida fly ends");
+        let out = self.rest.take().unwrap().join().unwrap_or_default();
+        assert!(status.success(), "sepiida fly: {status:?}\n{out}");
+        out
     }
 
     /// `sepiida gcs --vehicle <this> ARGS…`, run to its end.

@@ -14,6 +14,7 @@ mod fly;
 mod gcs_e2e;
 mod gcs_pymavlink;
 mod hull_cli;
+mod peer_flood;
 mod resume;
 mod sitl_cli;
 mod stock_clients;
