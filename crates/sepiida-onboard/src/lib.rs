@@ -178,6 +178,17 @@ pub fn run(a: FlyArgs) -> Result<ExitCode, Failure> {
         ),
     ]);
 
+    match &a.key {
+        Some(path) if a.signed_only => eprintln!(
+            "signing on (key {}): signed frames only are answered",
+            path.display()
+        ),
+        Some(path) => eprintln!(
+            "signing on (key {}): commands, parameter sets and uploads must be signed",
+            path.display()
+        ),
+        None => eprintln!("signing off: every frame is accepted unsigned"),
+    }
     if let Some(w) = exposure_warning(a.listen, signing.is_some()) {
         eprintln!("{w}");
     }
