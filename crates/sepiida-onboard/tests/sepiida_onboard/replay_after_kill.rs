@@ -9,7 +9,7 @@ use sepiida_link::mavlink::dialects::common::*;
 use sepiida_link::{Decoder, GroundConfig, GroundLink, SignatureClock, SigningKey, SigningSetup};
 
 use super::common::sharing_the_cores;
-use super::vehicle::{Vehicle, scratch};
+use super::vehicle::{Vehicle, scratch, summary_value};
 
 const MISSION: &str = r#"
 [mission]
@@ -70,11 +70,14 @@ fn a_signed_mission_start_replayed_after_kill_9_and_restart_is_refused() {
 
     let v = Vehicle::start(&dir, &["--key", key_arg, "--duration", "30"]);
     let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
+    // The ground station's clock is a minute ahead of the vehicle's (within the future
+    // limit: the vehicle follows it). Before, the vehicle saved its clock every 10 s and
+    // resumed 10 s above the save: the jump was not on disk and the replay was accepted.
     let mut gcs = GroundLink::new(GroundConfig {
         signing: Some(SigningSetup {
             key: key.clone(),
             link_id: 3,
-            clock: SignatureClock::from_unix_s(unix_now()),
+            clock: SignatureClock::from_unix_s(unix_now() + 60.0),
         }),
         ..GroundConfig::default()
     });
@@ -107,7 +110,7 @@ fn a_signed_mission_start_replayed_after_kill_9_and_restart_is_refused() {
     v.child.kill().unwrap();
     v.child.wait().unwrap();
     drop(v);
-    let v = Vehicle::start(&dir, &["--key", key_arg, "--duration", "30"]);
+    let v = Vehicle::start(&dir, &["--key", key_arg, "--duration", "4"]);
     std::thread::sleep(Duration::from_millis(500));
     sock.send_to(&recorded, v.addr).unwrap();
     let (acks, modes) = listen(&sock, Duration::from_millis(2000));
@@ -116,8 +119,15 @@ fn a_signed_mission_start_replayed_after_kill_9_and_restart_is_refused() {
         "the replay was accepted: {acks:?}"
     );
     // The key holder's refused frame got it the vehicle's time and its telemetry: IDLE.
+    // What the flight software did, whoever heard about it: it never left IDLE.
+    let (status, summary) = v.wait();
+    assert!(status.success(), "{status:?}\n{summary}");
+    let state = summary_value(&summary, "final state");
+    assert!(
+        state.starts_with("IDLE"),
+        "the replay started the mission: {state}"
+    );
     assert!(!modes.is_empty(), "no heartbeat after the refusal");
     assert!(modes.iter().all(|&m| m == 1), "not IDLE: {modes:?}");
-    drop(v);
     let _ = std::fs::remove_dir_all(&dir);
 }
