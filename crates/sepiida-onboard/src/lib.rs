@@ -178,21 +178,6 @@ pub fn run(a: FlyArgs) -> Result<ExitCode, Failure> {
         ),
     ]);
 
-    match &a.key {
-        Some(path) if a.signed_only => eprintln!(
-            "signing on (key {}): signed frames only are answered",
-            path.display()
-        ),
-        Some(path) => eprintln!(
-            "signing on (key {}): commands, parameter sets and uploads must be signed",
-            path.display()
-        ),
-        None => eprintln!("signing off: every frame is accepted unsigned"),
-    }
-    if let Some(w) = exposure_warning(a.listen, signing.is_some()) {
-        eprintln!("{w}");
-    }
-
     if let Some(device_file) = &a.hardware {
         let pf = preflight::preflight(
             device_file,
@@ -322,6 +307,21 @@ fn fly<P: Plant>(
     what: &str,
     duration: Option<Duration>,
 ) -> Result<ExitCode, Failure> {
+    // Said once the program is up (the journal shows it after the self-test).
+    match &a.key {
+        Some(path) if a.signed_only => eprintln!(
+            "signing on (key {}): signed frames only are answered",
+            path.display()
+        ),
+        Some(path) => eprintln!(
+            "signing on (key {}): commands, parameter sets and uploads must be signed",
+            path.display()
+        ),
+        None => eprintln!("signing off: every frame is accepted unsigned"),
+    }
+    if let Some(w) = exposure_warning(net.local, signing.is_some()) {
+        eprintln!("{w}");
+    }
     let signing = signing.map(|(key, persisted)| SigningSetup {
         key,
         link_id: 0,

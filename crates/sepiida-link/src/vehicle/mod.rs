@@ -79,8 +79,8 @@ pub struct LinkBudget {
     /// Candidate frames examined in one datagram at most (32: a router packs a few frames
     /// into a datagram; a 4 KiB datagram of 290 requests is an attack).
     pub frames_per_datagram: usize,
-    /// Candidate frames examined per second of link time, on average (2000: an FTP
-    /// download at full speed is a few hundred requests a second)…
+    /// Candidate frames examined per second of link time in each of the three lanes, on
+    /// average (2000: an FTP download at full speed is a few hundred requests a second)…
     pub frames_per_s: f64,
     /// … with bursts of up to this many (200).
     pub frame_burst: f64,
