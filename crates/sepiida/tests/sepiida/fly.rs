@@ -1,5 +1,8 @@
 //! A `sepiida fly --sim` process on loopback for the tests that talk to it as a ground
 //! station would (`sepiida gcs`, pymavlink, MAVProxy), and the check on a finished command.
+//!
+//! `SEPIIDA_FLY_BIN` runs another build's `sepiida` for the vehicle (the ground stays this
+//! build's): how the tests were checked to fail against main.
 
 use std::io::{BufRead, BufReader};
 use std::path::Path;
@@ -18,7 +21,8 @@ pub struct Fly {
 
 impl Fly {
     pub fn start(data_dir: &Path, extra: &[&str]) -> Fly {
-        let mut child = Command::new(BIN)
+        let vehicle_bin = std::env::var("SEPIIDA_FLY_BIN").unwrap_or_else(|_| BIN.to_string());
+        let mut child = Command::new(vehicle_bin)
             .args(["fly", "--sim", "--listen", "127.0.0.1:0"])
             .arg("--data-dir")
             .arg(data_dir)
