@@ -5,6 +5,7 @@
 //! for nose up, hold until surfaced); nothing in a mission can turn it off.
 
 use crate::estimate::{DepthEstimate, PitchEstimate, Validity};
+use crate::mission::DepthIntent;
 use crate::params::Params;
 
 /// Why the vehicle gave up its mission.
@@ -43,12 +44,33 @@ pub enum AbortReason {
         /// The limit that was passed (s).
         limit_s: f64,
     },
-    /// A dive or climb made no depth progress for PROG_TIME.
+    /// A dive, climb or surfacing made no PROG_DEPTH of progress toward its target for
+    /// PROG_TIME.
     NoDepthProgress {
         /// Depth (m).
         depth_m: f64,
         /// Time without progress (s).
         for_s: f64,
+    },
+    /// A dive, climb or surfacing moved PROG_DEPTH away from its target once the bladder had
+    /// reached its trim (e.g. a flooded vehicle sinking on a climb).
+    WrongDirection {
+        /// Depth (m).
+        depth_m: f64,
+        /// Where the leg was going (m).
+        target_m: f64,
+        /// How far it went the other way since the bladder settled (m).
+        away_m: f64,
+    },
+    /// Outside the depth band the mission allows: deeper than its deepest target plus
+    /// DEP_MARGIN, or, in an at-rest step, more than DEP_HOLD from where the step began.
+    DepthBand {
+        /// Depth (m).
+        depth_m: f64,
+        /// Shallowest allowed (m).
+        shallowest_m: f64,
+        /// Deepest allowed (m).
+        deepest_m: f64,
     },
     /// Battery below BATT_MIN_V for BATT_TIME.
     LowBattery {
@@ -75,6 +97,8 @@ impl AbortReason {
             AbortReason::LinkLoss { .. } => "LINK_LOSS",
             AbortReason::MissionOvertime { .. } => "MISSION_OVERTIME",
             AbortReason::NoDepthProgress { .. } => "NO_DEPTH_PROGRESS",
+            AbortReason::WrongDirection { .. } => "WRONG_DIRECTION",
+            AbortReason::DepthBand { .. } => "DEPTH_BAND",
             AbortReason::LowBattery { .. } => "LOW_BATTERY",
             AbortReason::PitchEnvelope { .. } => "PITCH_ENVELOPE",
             AbortReason::Commanded => "COMMANDED",
@@ -100,6 +124,24 @@ impl std::fmt::Display for AbortReason {
             AbortReason::NoDepthProgress { depth_m, for_s } => {
                 write!(f, "no depth progress at {depth_m:.1} m for {for_s:.0} s")
             }
+            AbortReason::WrongDirection {
+                depth_m,
+                target_m,
+                away_m,
+            } => write!(
+                f,
+                "going the wrong way: {depth_m:.1} m, {away_m:.1} m away from the \
+                 {target_m:.1} m target"
+            ),
+            AbortReason::DepthBand {
+                depth_m,
+                shallowest_m,
+                deepest_m,
+            } => write!(
+                f,
+                "outside the mission's depth band: {depth_m:.1} m, allowed \
+                 {shallowest_m:.1}–{deepest_m:.1} m"
+            ),
             AbortReason::LowBattery { voltage_v } => write!(f, "battery low: {voltage_v:.2} V"),
             AbortReason::PitchEnvelope { pitch_deg } => {
                 write!(f, "pitch outside the envelope: {pitch_deg:.1}°")
@@ -130,9 +172,28 @@ pub struct Observations<'a> {
     pub last_heartbeat_s: Option<f64>,
     /// Mission time and its limit (s), while a mission runs.
     pub mission_time: Option<(f64, f64)>,
-    /// The active step expects the depth to change.
-    pub depth_changing: bool,
+    /// What the active step expects of the depth.
+    pub depth_intent: DepthIntent,
+    /// The deepest the running mission may go (m): its deepest target (or its start depth)
+    /// plus DEP_MARGIN. None outside missions.
+    pub depth_limit_m: Option<f64>,
 }
+
+/// The supervisor's view of the current depth leg (one value of [`DepthIntent`]).
+#[derive(Debug, Clone)]
+struct DepthLeg {
+    intent: DepthIntent,
+    started_s: f64,
+    /// Depth where the leg began (m): the centre of an at-rest step's band.
+    start_m: f64,
+    /// (depth, time) of the last PROG_DEPTH of progress toward the target.
+    progress_ref: (f64, f64),
+    /// Once the bladder has reached its trim: the best `sign × depth` since then.
+    settled_best: Option<f64>,
+}
+
+/// What the bladder volume estimate resolves (m³): 5 cm³.
+const BLADDER_RESOLUTION_M3: f64 = 5e-6;
 
 /// Tracks whether an actuator is getting closer to its command.
 #[derive(Debug, Clone, Default)]
@@ -197,11 +258,78 @@ pub struct AbortSupervisor {
     battery_ok_s: Option<f64>,
     battery_low: Persistence,
     pitch_out: Persistence,
-    progress_ref: Option<(f64, f64)>,
+    leg: Option<DepthLeg>,
     started_s: Option<f64>,
 }
 
 impl AbortSupervisor {
+    /// The depth checks of the active step: progress toward the target and not the other
+    /// way, or staying in an at-rest step's band.
+    fn check_leg(&mut self, o: &Observations, z: f64, p: &Params) -> Option<AbortReason> {
+        let t = o.t;
+        if self.leg.as_ref().is_none_or(|l| l.intent != o.depth_intent) {
+            self.leg = Some(DepthLeg {
+                intent: o.depth_intent,
+                started_s: t,
+                start_m: z,
+                progress_ref: (z, t),
+                settled_best: None,
+            });
+        }
+        let leg = self.leg.as_mut().expect("just set");
+        match leg.intent {
+            DepthIntent::Free => None,
+            DepthIntent::Hold => {
+                let (lo, hi) = (
+                    (leg.start_m - p.depth_hold_m).max(0.0),
+                    leg.start_m + p.depth_hold_m,
+                );
+                // At the surface a vehicle cannot rise further: the band's top only counts
+                // when it is below the surface.
+                let above = leg.start_m - p.depth_hold_m > 0.0 && z < lo;
+                (above || z > hi).then_some(AbortReason::DepthBand {
+                    depth_m: z,
+                    shallowest_m: lo,
+                    deepest_m: hi,
+                })
+            }
+            DepthIntent::Toward {
+                target_m,
+                direction,
+            } => {
+                let s = direction.sign();
+                // Progress is PROG_DEPTH toward the target; going the other way is not.
+                let (z_ref, t_ref) = leg.progress_ref;
+                if s * (z - z_ref) >= p.progress_depth_m {
+                    leg.progress_ref = (z, t);
+                } else if t - t_ref > p.progress_time_s {
+                    return Some(AbortReason::NoDepthProgress {
+                        depth_m: z,
+                        for_s: t - t_ref,
+                    });
+                }
+                // Until the bladder has swung to the new trim the vehicle keeps some of its
+                // old motion (a yo overshoots its turn); from then on it must not go back.
+                // Without pump feedback, PUMP_STALL after the leg began stands for it.
+                let settled = match o.bladder {
+                    Some((cmd, vol)) => (cmd - vol).abs() <= BLADDER_RESOLUTION_M3,
+                    None => t - leg.started_s >= p.pump_stall_time_s,
+                };
+                if leg.settled_best.is_none() && settled {
+                    leg.settled_best = Some(s * z);
+                }
+                let best = leg.settled_best.as_mut()?;
+                *best = best.max(s * z);
+                let away = *best - s * z;
+                (away > p.progress_depth_m).then_some(AbortReason::WrongDirection {
+                    depth_m: z,
+                    target_m,
+                    away_m: away,
+                })
+            }
+        }
+    }
+
     /// The reason it aborted, once it has.
     pub fn reason(&self) -> Option<&AbortReason> {
         self.latched.as_ref()
@@ -263,19 +391,21 @@ impl AbortSupervisor {
             } else if z < p.depth_warn_m - 1.0 {
                 self.depth_warned = false;
             }
-            // No progress: the depth must move PROG_DEPTH every PROG_TIME while it should.
-            if o.depth_changing && self.latched.is_none() {
-                let (z_ref, t_ref) = *self.progress_ref.get_or_insert((z, t));
-                if (z - z_ref).abs() >= p.progress_depth_m {
-                    self.progress_ref = Some((z, t));
-                } else if t - t_ref > p.progress_time_s {
-                    consider(AbortReason::NoDepthProgress {
-                        depth_m: z,
-                        for_s: t - t_ref,
-                    });
+            if let Some(limit) = o.depth_limit_m
+                && z > limit
+            {
+                consider(AbortReason::DepthBand {
+                    depth_m: z,
+                    shallowest_m: 0.0,
+                    deepest_m: limit,
+                });
+            }
+            if self.latched.is_none() {
+                if let Some(r) = self.check_leg(o, z, p) {
+                    consider(r);
                 }
             } else {
-                self.progress_ref = None;
+                self.leg = None;
             }
         }
         match o.leak {
@@ -317,8 +447,7 @@ impl AbortSupervisor {
         }
         if let Some((cmd, vol)) = o.bladder {
             let err = (cmd - vol).abs();
-            // 5 cm³ is what the bladder estimate resolves.
-            if self.pump.update(t, err, 5e-6) > p.pump_stall_time_s {
+            if self.pump.update(t, err, BLADDER_RESOLUTION_M3) > p.pump_stall_time_s {
                 consider(AbortReason::ActuatorStall {
                     actuator: "ballast pump",
                     error: err,
@@ -382,7 +511,8 @@ mod tests {
             bladder: None,
             last_heartbeat_s: Some(t),
             mission_time: None,
-            depth_changing: false,
+            depth_intent: DepthIntent::Free,
+            depth_limit_m: None,
         }
     }
 
@@ -462,5 +592,91 @@ mod tests {
             t > 5.0 + p.stall_time_s - 0.1 && t < 5.0 + p.stall_time_s + 0.5,
             "{t}"
         );
+    }
+
+    /// Fly a scripted depth profile `z(t)` at 50 Hz with a bladder that reaches its trim at
+    /// `settled_s`; returns the first abort and when.
+    fn profile(
+        intent: DepthIntent,
+        limit_m: Option<f64>,
+        settled_s: f64,
+        until_s: f64,
+        z: impl Fn(f64) -> f64,
+    ) -> Option<(f64, AbortReason)> {
+        let p = Params::default();
+        let mut s = AbortSupervisor::default();
+        let pe = pitch(0.2);
+        for k in 0..(until_s * 50.0) as usize {
+            let t = k as f64 * 0.02;
+            let de = depth(z(t));
+            let bladder = if t < settled_s { 300e-6 } else { 580e-6 };
+            let o = Observations {
+                bladder: Some((580e-6, bladder)),
+                depth_intent: intent,
+                depth_limit_m: limit_m,
+                ..calm(t, &pe, &de)
+            };
+            if let (Some(a), _) = s.check(&o, &p) {
+                return Some((t, a));
+            }
+        }
+        None
+    }
+
+    const CLIMB_TO_2: DepthIntent = DepthIntent::Toward {
+        target_m: 2.0,
+        direction: crate::mission::Vertical::Up,
+    };
+
+    #[test]
+    fn sinking_on_a_climb_is_the_wrong_direction_not_progress() {
+        // Climb leg from 8 m, bladder at its trim from the start, sinking 5 cm/s (a flooded
+        // vehicle): PROG_DEPTH (0.5 m) the wrong way takes 10 s.
+        let (t, a) = profile(CLIMB_TO_2, None, 0.0, 120.0, |t| 8.0 + 0.05 * t).expect("abort");
+        assert_eq!(a.code(), "WRONG_DIRECTION", "{a}");
+        assert!((t - 10.0).abs() < 0.2, "{t}");
+    }
+
+    #[test]
+    fn the_overshoot_of_a_turn_is_tolerated_until_the_bladder_has_swung() {
+        // A yo's bottom turn: the climb leg starts at 7.5 m, the vehicle keeps going down
+        // 0.6 m while the pump swings the bladder (20 s), then climbs at 0.15 m/s.
+        let z = |t: f64| {
+            if t < 20.0 {
+                7.5 + 0.6 * (1.0 - (1.0 - t / 20.0).powi(2))
+            } else {
+                8.1 - 0.15 * (t - 20.0)
+            }
+        };
+        assert_eq!(profile(CLIMB_TO_2, None, 20.0, 60.0, z), None);
+    }
+
+    #[test]
+    fn a_climb_that_stalls_makes_no_progress() {
+        let (t, a) = profile(CLIMB_TO_2, None, 0.0, 120.0, |_| 8.0).expect("abort");
+        assert_eq!(a.code(), "NO_DEPTH_PROGRESS", "{a}");
+        assert!((t - 60.0).abs() < 0.1, "{t}");
+    }
+
+    #[test]
+    fn an_at_rest_step_stays_in_its_band_and_the_mission_above_its_limit() {
+        // At rest at 3 m: sinking 5 cm/s leaves the ±2 m band after 40 s.
+        let (t, a) =
+            profile(DepthIntent::Hold, None, 0.0, 120.0, |t| 3.0 + 0.05 * t).expect("abort");
+        assert_eq!(a.code(), "DEPTH_BAND", "{a}");
+        assert!((t - 40.0).abs() < 0.1, "{t}");
+        // Rising out of it too.
+        let (_, a) =
+            profile(DepthIntent::Hold, None, 0.0, 120.0, |t| 3.0 - 0.05 * t).expect("abort");
+        assert_eq!(a.code(), "DEPTH_BAND", "{a}");
+        // Where no direction is expected, only the mission's limit holds.
+        assert_eq!(
+            profile(DepthIntent::Free, Some(15.0), 0.0, 100.0, |t| 0.14 * t),
+            None
+        );
+        let (t, a) =
+            profile(DepthIntent::Free, Some(15.0), 0.0, 200.0, |t| 0.15 * t).expect("abort");
+        assert_eq!(a.code(), "DEPTH_BAND", "{a}");
+        assert!((t - 100.0).abs() < 0.1, "{t}");
     }
 }

@@ -7,7 +7,7 @@ use crate::control::{
 };
 use crate::estimate::{DepthEstimate, DepthEstimator, PitchEstimate, PitchEstimator};
 use crate::hal::Devices;
-use crate::mission::{MassSetpoint, Mission, MissionEngine, MissionEvent};
+use crate::mission::{DepthIntent, MassSetpoint, Mission, MissionEngine, MissionEvent};
 use crate::params::{ParamError, Registry};
 use sepiida_model::Vehicle;
 
@@ -22,7 +22,9 @@ pub enum Mode {
     Complete,
     /// Recovery after an abort: full buoyancy, nose up, until surfaced.
     Abort(AbortReason),
-    /// Recovered at the surface after an abort; still buoyant.
+    /// Recovered at the surface after an abort; still buoyant. Known from the depth, or,
+    /// without a valid depth, presumed once the recovery has had the time to bring the
+    /// vehicle up (RECOV_ASC_MIN); the cycle record's depth validity tells which.
     Surfaced(AbortReason),
 }
 
@@ -120,6 +122,12 @@ pub struct FlightSoftware {
     shaper: Option<MassShaper>,
     mission: Option<MissionEngine>,
     mission_start_s: f64,
+    /// The deepest the running mission may go (m), fixed at its first valid depth.
+    mission_depth_limit_m: Option<f64>,
+    /// The last valid depth estimate: (time, depth, rate), for a recovery without one.
+    last_valid_depth: Option<(f64, f64, f64)>,
+    /// When the recovery began (s).
+    abort_started_s: Option<f64>,
     supervisor: AbortSupervisor,
     mode: Mode,
     last_step_s: Option<f64>,
@@ -148,6 +156,9 @@ impl FlightSoftware {
             shaper: None,
             mission: None,
             mission_start_s: 0.0,
+            mission_depth_limit_m: None,
+            last_valid_depth: None,
+            abort_started_s: None,
             supervisor: AbortSupervisor::default(),
             mode: Mode::Idle,
             last_step_s: None,
@@ -217,6 +228,7 @@ impl FlightSoftware {
         self.tare_requested = engine.mission().tare_at_start;
         self.pending.extend(events.into_iter().map(Event::Mission));
         self.mission_start_s = t;
+        self.mission_depth_limit_m = None;
         self.mode = Mode::Mission;
         Ok(())
     }
@@ -251,7 +263,22 @@ impl FlightSoftware {
 
     fn enter_abort(&mut self, reason: AbortReason) {
         self.pending.push(Event::Abort(reason.clone()));
+        self.abort_started_s = Some(self.last_step_s.unwrap_or(0.0));
         self.mode = Mode::Abort(reason);
+    }
+
+    /// Without a valid depth, the time by which the recovery has certainly brought the
+    /// vehicle up: the bladder filled from empty at full flow, while the vehicle may still
+    /// sink at its last known rate, then the ascent from that depth at RECOV_ASC_MIN. With
+    /// no valid depth ever, the vehicle is assumed to have been at DEP_ABORT.
+    fn presumed_surfaced_by_s(&self, abort_s: f64, p: &crate::params::Params) -> f64 {
+        let fill_s = self.vehicle.bladder.capacity_m3 / self.vehicle.bladder.max_flow_m3_s;
+        let z_bound = match self.last_valid_depth {
+            // Sinking at the last rate from the last sample until the bladder is full.
+            Some((t, z, rate)) => z + rate.max(0.0) * ((abort_s - t).max(0.0) + fill_s),
+            None => p.depth_abort_m,
+        };
+        abort_s + fill_s + z_bound.max(0.0) / p.recovery_ascent_m_s
     }
 
     /// One cycle. Call at LOOP_HZ; a late call is counted as missed deadlines.
@@ -333,7 +360,10 @@ impl FlightSoftware {
                 mass_position.unwrap_or(0.5 * self.vehicle.movable.stroke_m),
             )
         });
-        let (setpoint, bladder, depth_changing) = match &self.mode {
+        if depth.validity.is_valid() {
+            self.last_valid_depth = Some((t, depth.depth_m, depth.rate_m_s));
+        }
+        let (setpoint, bladder, depth_intent) = match &self.mode {
             Mode::Mission => {
                 let engine = self
                     .mission
@@ -345,13 +375,20 @@ impl FlightSoftware {
                 if engine.is_complete() {
                     self.mode = Mode::Complete;
                 }
-                (g.mass, g.bladder_m3, g.depth_changing)
+                if self.mission_depth_limit_m.is_none() && depth.validity.is_valid() {
+                    let deepest = engine.mission().deepest_target_m().unwrap_or(0.0);
+                    self.mission_depth_limit_m =
+                        Some(deepest.max(depth.depth_m) + p.depth_margin_m);
+                }
+                (g.mass, g.bladder_m3, g.depth)
             }
             // Recovery: full buoyancy, mass full aft (nose up).
-            Mode::Abort(_) | Mode::Surfaced(_) => {
-                (MassSetpoint::Position(0.0), Some(capacity), false)
-            }
-            Mode::Idle | Mode::Complete => (MassSetpoint::Hold, None, false),
+            Mode::Abort(_) | Mode::Surfaced(_) => (
+                MassSetpoint::Position(0.0),
+                Some(capacity),
+                DepthIntent::Free,
+            ),
+            Mode::Idle | Mode::Complete => (MassSetpoint::Hold, None, DepthIntent::Free),
         };
 
         // Control.
@@ -408,7 +445,10 @@ impl FlightSoftware {
                         .map_or(f64::INFINITY, |m| m.mission().time_limit_s),
                 )
             }),
-            depth_changing,
+            depth_intent,
+            depth_limit_m: (self.mode == Mode::Mission)
+                .then_some(self.mission_depth_limit_m)
+                .flatten(),
         };
         let (abort, warning) = self.supervisor.check(&obs, &p);
         if let Some(w) = warning {
@@ -416,14 +456,17 @@ impl FlightSoftware {
         }
         if let Some(reason) = abort {
             events.push(Event::Abort(reason.clone()));
+            self.abort_started_s = Some(t);
             self.mode = Mode::Abort(reason);
         }
-        if let Mode::Abort(reason) = &self.mode
-            && depth.validity.is_valid()
-            && depth.depth_m <= p.surfaced_depth_m
-        {
-            events.push(Event::Surfaced);
-            self.mode = Mode::Surfaced(reason.clone());
+        if let Mode::Abort(reason) = &self.mode {
+            let known = depth.validity.is_valid() && depth.depth_m <= p.surfaced_depth_m;
+            let presumed = !depth.validity.is_valid()
+                && t >= self.presumed_surfaced_by_s(self.abort_started_s.unwrap_or(t), &p);
+            if known || presumed {
+                events.push(Event::Surfaced);
+                self.mode = Mode::Surfaced(reason.clone());
+            }
         }
 
         CycleRecord {

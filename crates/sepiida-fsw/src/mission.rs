@@ -251,6 +251,20 @@ pub struct Mission {
     pub steps: Vec<Step>,
 }
 
+impl Mission {
+    /// The deepest depth any step travels to (a dive's depth, a yo's bottom), if any does.
+    pub fn deepest_target_m(&self) -> Option<f64> {
+        self.steps
+            .iter()
+            .filter_map(|s| match s {
+                Step::Dive { depth_m, .. } => Some(*depth_m),
+                Step::Yo { bottom_m, .. } => Some(*bottom_m),
+                _ => None,
+            })
+            .reduce(f64::max)
+    }
+}
+
 const CM: f64 = 0.01;
 const CM3: f64 = 1e-6;
 
@@ -558,6 +572,43 @@ pub enum MassSetpoint {
     Hold,
 }
 
+/// Which way a depth is travelling.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub enum Vertical {
+    /// Deeper.
+    Down,
+    /// Shallower.
+    Up,
+}
+
+impl Vertical {
+    /// +1 for down (depth grows), −1 for up: `sign() × depth` grows with progress.
+    pub fn sign(self) -> f64 {
+        match self {
+            Vertical::Down => 1.0,
+            Vertical::Up => -1.0,
+        }
+    }
+}
+
+/// What the active step expects of the depth, for the abort supervisor.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub enum DepthIntent {
+    /// Travel toward `target_m` (dives, yo legs, surfacing): the supervisor checks that the
+    /// vehicle makes progress and does not go the other way.
+    Toward {
+        /// Where the leg ends (m).
+        target_m: f64,
+        /// Which way that is.
+        direction: Vertical,
+    },
+    /// Stay at the depth where the step began (the at-rest routines at neutral ballast).
+    Hold,
+    /// No expectation beyond the mission's depth envelope (`wait`, which keeps the previous
+    /// step's motion; off-neutral ballast).
+    Free,
+}
+
 /// Setpoints for one cycle.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Guidance {
@@ -565,9 +616,8 @@ pub struct Guidance {
     pub mass: MassSetpoint,
     /// Bladder volume (m³), or None to hold.
     pub bladder_m3: Option<f64>,
-    /// The step expects the depth to change (dives, climbs, surfacing): for the no-progress
-    /// check.
-    pub depth_changing: bool,
+    /// What the step expects of the depth: for the progress and depth-band checks.
+    pub depth: DepthIntent,
 }
 
 /// Something the mission engine did that goes in the log.
@@ -607,6 +657,7 @@ pub struct MissionEngine {
     half_cycles_done: u32,
     pump_flow_m3_s: f64,
     bladder_capacity_m3: f64,
+    bladder_neutral_m3: f64,
     complete: bool,
 }
 
@@ -621,6 +672,7 @@ impl MissionEngine {
             half_cycles_done: 0,
             pump_flow_m3_s: vehicle.bladder.max_flow_m3_s,
             bladder_capacity_m3: vehicle.bladder.capacity_m3,
+            bladder_neutral_m3: vehicle.bladder.neutral_m3,
             complete: false,
         }
     }
@@ -676,7 +728,7 @@ impl MissionEngine {
                 return Guidance {
                     mass: MassSetpoint::Hold,
                     bladder_m3: None,
-                    depth_changing: false,
+                    depth: DepthIntent::Free,
                 };
             }
             match self.step_guidance(t, depth, p, events) {
@@ -690,7 +742,7 @@ impl MissionEngine {
         Guidance {
             mass: MassSetpoint::Hold,
             bladder_m3: None,
-            depth_changing: false,
+            depth: DepthIntent::Free,
         }
     }
 
@@ -706,6 +758,16 @@ impl MissionEngine {
         let z = depth.depth_m;
         let capacity = self.bladder_capacity_m3;
         let flow = self.pump_flow_m3_s;
+        // At neutral ballast an at-rest routine should stay where it is; off neutral it
+        // rises or sinks by design, and only the mission's envelope applies.
+        let neutral = self.bladder_neutral_m3;
+        let at_rest = |bladder_m3: f64| {
+            if (bladder_m3 - neutral).abs() <= 1e-6 {
+                DepthIntent::Hold
+            } else {
+                DepthIntent::Free
+            }
+        };
         match &self.mission.steps[self.index] {
             Step::MassProgram {
                 positions_m,
@@ -717,7 +779,7 @@ impl MissionEngine {
                 positions_m.get(k).map(|r| Guidance {
                     mass: MassSetpoint::Position(*r),
                     bladder_m3: Some(*bladder_m3),
-                    depth_changing: false,
+                    depth: at_rest(*bladder_m3),
                 })
             }
             Step::HoldPitch {
@@ -734,7 +796,7 @@ impl MissionEngine {
                     *controller,
                 ),
                 bladder_m3: Some(*bladder_m3),
-                depth_changing: false,
+                depth: at_rest(*bladder_m3),
             }),
             Step::PitchSine {
                 amplitude_rad,
@@ -755,14 +817,15 @@ impl MissionEngine {
                 Guidance {
                     mass: MassSetpoint::Pitch(r, *controller),
                     bladder_m3: Some(*bladder_m3),
-                    depth_changing: false,
+                    depth: at_rest(*bladder_m3),
                 }
             }),
             Step::Dive {
                 depth_m,
                 glide,
                 controller,
-            } => (z < *depth_m).then(|| glide_guidance(&glide.down, *controller)),
+            } => (z < *depth_m)
+                .then(|| glide_guidance(&glide.down, *controller, *depth_m, Vertical::Down)),
             Step::Yo {
                 top_m,
                 bottom_m,
@@ -797,30 +860,36 @@ impl MissionEngine {
                     }
                     _ => {}
                 }
-                Some(glide_guidance(
-                    if self.phase == YoPhase::Down {
-                        &glide.down
-                    } else {
-                        &glide.up
-                    },
-                    *controller,
-                ))
+                Some(match self.phase {
+                    YoPhase::Down => {
+                        glide_guidance(&glide.down, *controller, *bottom_m, Vertical::Down)
+                    }
+                    YoPhase::Up => glide_guidance(&glide.up, *controller, *top_m, Vertical::Up),
+                })
             }
             Step::Surface => (z > p.surfaced_depth_m).then_some(Guidance {
                 mass: MassSetpoint::Position(0.0),
                 bladder_m3: Some(capacity),
-                depth_changing: true,
+                depth: DepthIntent::Toward {
+                    target_m: p.surfaced_depth_m,
+                    direction: Vertical::Up,
+                },
             }),
             Step::Wait { duration_s } => (elapsed < *duration_s).then_some(Guidance {
                 mass: MassSetpoint::Hold,
                 bladder_m3: None,
-                depth_changing: false,
+                depth: DepthIntent::Free,
             }),
         }
     }
 }
 
-fn glide_guidance(g: &SteadyGlide, controller: ControllerKind) -> Guidance {
+fn glide_guidance(
+    g: &SteadyGlide,
+    controller: ControllerKind,
+    target_m: f64,
+    direction: Vertical,
+) -> Guidance {
     Guidance {
         mass: MassSetpoint::Pitch(
             PitchReference {
@@ -832,6 +901,9 @@ fn glide_guidance(g: &SteadyGlide, controller: ControllerKind) -> Guidance {
             controller,
         ),
         bladder_m3: Some(g.bladder_m3),
-        depth_changing: true,
+        depth: DepthIntent::Toward {
+            target_m,
+            direction,
+        },
     }
 }

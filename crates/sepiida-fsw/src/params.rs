@@ -151,9 +151,15 @@ parameters! {
     overtime_factor: "MIS_OVERTIME", Real, "", [1.0, 10.0], 1.5,
         "A mission running longer than its declared time limit times this aborts.";
     progress_time_s: "PROG_TIME", Real, "s", [10.0, 3600.0], 60.0,
-        "During dives and climbs, no depth change of PROG_DEPTH in this time aborts.";
+        "During dives, climbs and surfacing, no PROG_DEPTH of progress toward the leg's target in this time aborts.";
     progress_depth_m: "PROG_DEPTH", Real, "m", [0.05, 10.0], 0.5,
-        "Depth change that counts as progress.";
+        "Depth change toward the target that counts as progress; once the bladder has reached its trim, moving this far the other way aborts (WRONG_DIRECTION).";
+    depth_margin_m: "DEP_MARGIN", Real, "m", [0.5, 50.0], 5.0,
+        "A mission may go this much deeper than its deepest target (dive depth, yo bottom) or, without one, than where it started; deeper aborts (DEPTH_BAND). 5 m: the missions in missions/ overshoot by at most 3.9 m (a 20 s wait after a dive).";
+    depth_hold_m: "DEP_HOLD", Real, "m", [0.2, 20.0], 2.0,
+        "At-rest steps at neutral ballast (mass programs, hold_pitch, pitch_sine) must stay within ± this of the depth where they began (DEPTH_BAND).";
+    recovery_ascent_m_s: "RECOV_ASC_MIN", Real, "m/s", [0.01, 1.0], 0.05,
+        "Slowest ascent the recovery is trusted to make: without a valid depth, the vehicle is presumed surfaced once it had the time to fill the bladder and rise from its last known depth at this rate.";
     battery_min_v: "BATT_MIN_V", Real, "V", [0.0, 60.0], 10.5,
         "Battery voltage below which the mission aborts (3S Li-ion pack).";
     battery_time_s: "BATT_TIME", Real, "s", [0.0, 60.0], 5.0,

@@ -169,7 +169,13 @@ fn the_vehicle_link_shrugs_off_bad_input() {
     assert_eq!(st.unknown_messages, 1);
     assert_eq!(st.frames_in, 2);
     let text = b.ground.view().texts.back().unwrap();
-    assert_eq!(text.text, "no parameter with index 30000 (count 33)");
+    assert_eq!(
+        text.text,
+        format!(
+            "no parameter with index 30000 (count {})",
+            sepiida_fsw::params::SPECS.len()
+        )
+    );
     assert!(b.seen.iter().any(|m| matches!(m, MavMessage::FILE_TRANSFER_PROTOCOL(f) if f.payload[3] == 129 && f.payload[12] == 3)),
         "NAK InvalidDataSize");
 }

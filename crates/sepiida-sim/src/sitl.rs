@@ -263,7 +263,8 @@ impl SitlConfig {
 pub enum SitlEnd {
     /// The mission completed.
     Complete,
-    /// The flight software aborted and the vehicle reached the surface.
+    /// The flight software aborted, then concluded it was at the surface (mode SURFACED),
+    /// and the vehicle was.
     AbortedAndSurfaced(sepiida_fsw::AbortReason),
     /// The time cap was reached (the mode at that time).
     TimeCap(&'static str),
@@ -429,6 +430,23 @@ impl Sitl {
         }
     }
 
+    /// The injected faults whose time had not come when the run stopped: they never struck
+    /// (e.g. `leak@400` on a mission that completed at 260 s).
+    pub fn faults_not_struck(&self) -> Vec<FaultAt> {
+        // Faults strike in `sense`, at the start of a period; the last one began a period ago.
+        let last_sensed_s = if self.cycles == 0 {
+            f64::NEG_INFINITY
+        } else {
+            self.t - self.fsw.period_s()
+        };
+        self.cfg
+            .faults
+            .iter()
+            .filter(|f| f.at_s > last_sensed_s + 1e-9)
+            .copied()
+            .collect()
+    }
+
     fn active(&self, fault: Fault) -> bool {
         self.cfg
             .faults
@@ -548,8 +566,16 @@ impl Sitl {
         if self.active(Fault::Leak) {
             self.flooded_kg += 0.002 * period;
         }
-        let extra = self.flooded_kg + if self.active(Fault::Flood) { 0.4 } else { 0.0 }
+        let mut extra = self.flooded_kg + if self.active(Fault::Flood) { 0.4 } else { 0.0 }
             - if self.active(Fault::Light) { 0.15 } else { 0.0 };
+        // A floating vehicle rises out of the water until it displaces its own weight: at the
+        // surface the excess lift is gone. Without this, the model (no free surface) keeps
+        // pushing a buoyant vehicle up against the surface hold, and with unequal added
+        // masses that push leaks into the horizontal motion, which grows without bound.
+        if self.y[idx::Z] <= 0.0 {
+            let net_kg = v.net_heaviness_kg(self.y[idx::V_B]) + extra;
+            extra -= net_kg.min(0.0);
+        }
         self.plant.set_extra_heaviness_kg(extra);
 
         let truth = self.truth();
@@ -570,18 +596,17 @@ impl Sitl {
     }
 
     /// A floating vehicle stays at the surface: the model has no free surface, so at z < 0
-    /// the vertical motion is removed (wave-plane dynamics are not modelled).
+    /// the vehicle is put back at z = 0 at rest (wave-plane dynamics are not modelled).
     fn hold_at_surface(&mut self) {
         if self.y[idx::Z] >= 0.0 {
             return;
         }
         let (_, o) = self.plant.evaluate(&self.y);
-        let th = self.y[idx::THETA];
-        let x_dot = o.v1 * th.cos() + o.v3 * th.sin();
-        // Keep the horizontal velocity, drop the vertical one.
-        let (v1, v3) = (x_dot * th.cos(), x_dot * th.sin());
+        // Floating: no translation (keeping the horizontal velocity, as this once did, let a
+        // pitched vehicle held here gain speed without bound within a minute, the model
+        // having no wave drag or waterplane); the pitch keeps its dynamics.
         self.y[idx::Z] = 0.0;
-        self.y = self.plant.state_with_velocity(self.y, v1, v3, o.q);
+        self.y = self.plant.state_with_velocity(self.y, 0.0, 0.0, o.q);
     }
 
     /// Run to the end: mission complete, abort then surfaced, or the time cap. `on_cycle`
@@ -595,7 +620,10 @@ impl Sitl {
             on_cycle(&rec, &truth);
             match self.fsw.mode() {
                 Mode::Complete => return Ok(SitlEnd::Complete),
-                Mode::Surfaced(r) | Mode::Abort(r) if truth.state[idx::Z] <= 0.0 => {
+                // The flight software's word, not the plant's: a recovery that has not
+                // concluded it is at the surface (no valid depth yet) is still running, and
+                // it ends only once the vehicle is at the surface as well.
+                Mode::Surfaced(r) if truth.state[idx::Z] <= 0.0 => {
                     return Ok(SitlEnd::AbortedAndSurfaced(r.clone()));
                 }
                 m if self.t >= self.cfg.max_duration_s => return Ok(SitlEnd::TimeCap(m.name())),

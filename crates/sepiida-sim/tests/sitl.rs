@@ -239,9 +239,17 @@ fn abort_on_leak() {
 #[test]
 fn abort_on_overdepth() {
     // Water floods in (0.4 kg): the vehicle cannot climb out of its yo and sinks past 12 m.
+    // The wrong-direction and depth-band checks would catch it first; opened wide here so
+    // that the last line of defence is tested on its own.
     abort_case(
         &yo(),
-        &[("DEP_WARN", 10.0), ("DEP_ABORT", 12.0)],
+        &[
+            ("DEP_WARN", 10.0),
+            ("DEP_ABORT", 12.0),
+            ("PROG_DEPTH", 10.0),
+            ("DEP_MARGIN", 50.0),
+            ("PROG_TIME", 3600.0),
+        ],
         &["flood@50"],
         "OVERDEPTH",
     );
@@ -287,9 +295,11 @@ fn abort_on_mission_overtime() {
 #[test]
 fn abort_on_no_depth_progress() {
     // Ballasted 0.15 kg light: the dive's trim cannot take it down; it floats at the surface.
+    // Floating at rest with the dive's trim it pitches nose down past 70° (at rest only the
+    // static torques act); PIT_LIMIT at its widest leaves the progress check to act.
     abort_case(
         &mission_file("dive-and-surface.toml"),
-        &[],
+        &[("PIT_LIMIT", 89.0)],
         &["light@0"],
         "NO_DEPTH_PROGRESS",
     );

@@ -91,6 +91,30 @@ pub fn run(a: SitlArgs) -> Result<ExitCode, Failure> {
     let (params, params_origin) = setup::load_params(a.params.as_deref(), &a.param)?;
     let mission = setup::load_mission(&a.mission, &vehicle, &params)?;
 
+    let mut cfg = SitlConfig::new(vehicle.clone(), mission.clone(), params.clone());
+    cfg.faults = a.inject.clone();
+    cfg.seed = a.seed;
+    let time_cap_s = cfg.max_duration_s;
+    // A fault after the time cap can never strike: refused. One after the mission's time
+    // limit may not (the mission usually ends first): said now, and in the summary after.
+    for f in &a.inject {
+        let text = summary::fault_text(f);
+        if f.at_s >= time_cap_s {
+            return Err(anyhow!(
+                "--inject {text}: {} s is past the run's time cap of {time_cap_s:.0} s \
+                 (MIS_OVERTIME × time_limit_s + 600 s), so it could never strike",
+                f.at_s
+            ))
+            .bad_input();
+        }
+        if f.at_s > mission.time_limit_s {
+            eprintln!(
+                "warning: --inject {text} strikes after the mission's time_limit_s of {} s; \
+                 if the mission ends first, the fault never strikes",
+                mission.time_limit_s
+            );
+        }
+    }
     // The mission name is validated to letters, digits, '-' and '_': a safe folder name.
     let out_dir = a
         .out
@@ -109,10 +133,6 @@ pub fn run(a: SitlArgs) -> Result<ExitCode, Failure> {
         .with_context(|| format!("cannot create the output folder {}", out_dir.display()))
         .run_failed()?;
 
-    let mut cfg = SitlConfig::new(vehicle.clone(), mission.clone(), params.clone());
-    cfg.faults = a.inject.clone();
-    cfg.seed = a.seed;
-    let time_cap_s = cfg.max_duration_s;
     let period_s = 1.0 / params.values().loop_hz;
 
     let faults: Vec<String> = a.inject.iter().map(summary::fault_text).collect();
@@ -142,7 +162,7 @@ pub fn run(a: SitlArgs) -> Result<ExitCode, Failure> {
     let mut rows: Vec<Row> = Vec::new();
     let mut log_error = None;
     let mut abort: Option<(f64, AbortReason)> = None;
-    let mut surfaced_at_s = None;
+    let mut surfaced = None;
     let mut warnings = Vec::new();
     let mut missed = 0;
     let mut sitl = Sitl::new(cfg);
@@ -158,7 +178,8 @@ pub fn run(a: SitlArgs) -> Result<ExitCode, Failure> {
         for e in &r.events {
             match e {
                 Event::Abort(reason) if abort.is_none() => abort = Some((r.t_s, reason.clone())),
-                Event::Surfaced => surfaced_at_s = Some(r.t_s),
+                // Without a valid depth the flight software presumes it (RECOV_ASC_MIN).
+                Event::Surfaced => surfaced = Some((r.t_s, !r.depth.validity.is_valid())),
                 Event::Warning(Warning::Depth { depth_m }) => {
                     warnings.push((r.t_s, format!("depth {depth_m:.2} m, past DEP_WARN")))
                 }
@@ -187,6 +208,13 @@ pub fn run(a: SitlArgs) -> Result<ExitCode, Failure> {
     let end = result
         .with_context(|| format!("mission {} failed in the simulation", mission.name))
         .run_failed()?;
+    let not_struck = sitl.faults_not_struck();
+    for f in &not_struck {
+        eprintln!(
+            "warning: --inject {} never struck: the run ended first",
+            summary::fault_text(f)
+        );
+    }
     if let Some(e) = log_error {
         return Err(e)
             .with_context(|| format!("cannot write the flight log {}", log_path.display()))
@@ -237,11 +265,12 @@ pub fn run(a: SitlArgs) -> Result<ExitCode, Failure> {
         vehicle_origin: &vehicle_origin.0,
         params_origin: &params_origin,
         faults: &a.inject,
+        faults_not_struck: &not_struck,
         seed: a.seed,
         end: &end,
         time_cap_s,
         abort: abort.as_ref().map(|(t, r)| (*t, r)),
-        surfaced_at_s,
+        surfaced,
         // Each cycle holds its commands for one period after its record's time.
         simulated_s: last.map_or(0.0, |r| r.t_s + period_s),
         cycles: rows.len() as u64,

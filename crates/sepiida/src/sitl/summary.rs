@@ -20,12 +20,15 @@ pub struct Inputs<'a> {
     pub vehicle_origin: &'a str,
     pub params_origin: &'a str,
     pub faults: &'a [FaultAt],
+    /// The faults whose time never came (the run ended first).
+    pub faults_not_struck: &'a [FaultAt],
     pub seed: u64,
     pub end: &'a SitlEnd,
     pub time_cap_s: f64,
-    /// The abort (when, why) and when the vehicle reached the surface after it.
+    /// The abort (when, why) and when the flight software concluded it was at the surface
+    /// after it (and whether it presumed so, without a valid depth).
     pub abort: Option<(f64, &'a AbortReason)>,
-    pub surfaced_at_s: Option<f64>,
+    pub surfaced: Option<(f64, bool)>,
     pub simulated_s: f64,
     pub cycles: u64,
     pub period_s: f64,
@@ -82,7 +85,17 @@ pub fn text(i: &Inputs) -> String {
     } else {
         i.faults
             .iter()
-            .map(fault_text)
+            .map(|f| {
+                if i.faults_not_struck.contains(f) {
+                    format!(
+                        "{} (NEVER STRUCK: the run ended at {:.2} s)",
+                        fault_text(f),
+                        i.simulated_s
+                    )
+                } else {
+                    fault_text(f)
+                }
+            })
             .collect::<Vec<_>>()
             .join(", ")
     };
@@ -90,8 +103,11 @@ pub fn text(i: &Inputs) -> String {
     line("seed", &i.seed.to_string());
     line("ended", &end_text(i.end, i.time_cap_s));
     if let Some((t, reason)) = i.abort {
-        let surfaced = match i.surfaced_at_s {
-            Some(s) => format!(", SURFACED (shallower than SURF_DEPTH) at {s:.2} s"),
+        let surfaced = match i.surfaced {
+            Some((s, false)) => format!(", SURFACED (shallower than SURF_DEPTH) at {s:.2} s"),
+            Some((s, true)) => format!(
+                ", SURFACED (presumed: no valid depth; time to rise at RECOV_ASC_MIN) at {s:.2} s"
+            ),
             None => String::new(),
         };
         line(
