@@ -43,16 +43,35 @@ pub struct OpenError {
     pub message: String,
     /// How it is usually fixed.
     pub hint: &'static str,
+    /// A start-up race (udev not done yet) rather than missing hardware: trying again a
+    /// moment later may work, so a host should exit with a status its supervisor restarts.
+    pub transient: bool,
 }
 
-/// Seconds since the process started, from `CLOCK_MONOTONIC` (never steps with NTP).
+/// Seconds since the machine booted: `/proc/uptime` read once when the clock is made (10 ms
+/// steps), then `CLOCK_MONOTONIC` from there (never steps with NTP). Counting from boot, not
+/// from the process, is what lets the flight log put these times on the wall clock with one
+/// offset read when the log is created, however long the start-up took
+/// (`sepiida_log::TimeBase::SinceBoot`), and it is what MAVLink's `time_boot_ms` means. Where
+/// `/proc/uptime` cannot be read it starts at 0, and so does the log's fallback.
 #[derive(Debug, Clone, Copy)]
-pub struct MonotonicClock(Instant);
+pub struct MonotonicClock {
+    start: Instant,
+    start_s: f64,
+}
 
 impl MonotonicClock {
-    /// Starts at 0 now.
+    /// Seconds since boot from now on.
     pub fn new() -> Self {
-        Self(Instant::now())
+        let start_s = fs::read_to_string("/proc/uptime")
+            .ok()
+            .and_then(|t| t.split_whitespace().next()?.parse::<f64>().ok())
+            .filter(|s| s.is_finite() && *s >= 0.0)
+            .unwrap_or(0.0);
+        Self {
+            start: Instant::now(),
+            start_s,
+        }
     }
 }
 
@@ -64,7 +83,7 @@ impl Default for MonotonicClock {
 
 impl Clock for MonotonicClock {
     fn now_s(&self) -> f64 {
-        self.0.elapsed().as_secs_f64()
+        self.start_s + self.start.elapsed().as_secs_f64()
     }
 }
 
@@ -88,25 +107,174 @@ impl embedded_hal::pwm::Error for SysfsPwmError {
     }
 }
 
+/// How long [`SysfsPwm::open`] waits for udev, and how often it looks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct UdevWait {
+    /// The whole wait, export to the last write (default 5 s: udev takes milliseconds on an
+    /// idle Pi, seconds while the rest of the boot competes for it).
+    pub timeout: Duration,
+    /// Between looks (default 10 ms).
+    pub poll: Duration,
+}
+
+impl Default for UdevWait {
+    fn default() -> Self {
+        Self {
+            timeout: Duration::from_secs(5),
+            poll: Duration::from_millis(10),
+        }
+    }
+}
+
+/// Why a PWM channel could not be opened.
+#[derive(Debug, Error)]
+pub enum PwmOpenError {
+    /// The chip is not there: no overlay, or another chip number.
+    #[error("{path} does not exist")]
+    NoChip {
+        /// The chip's folder.
+        path: String,
+    },
+    /// After the export, a file the driver writes did not become writable by this process
+    /// in time: udev gives the channel's files to group `gpio` (mode 0660) a moment after
+    /// the export, and until it has, a non-root user cannot write them.
+    #[error(
+        "{path} is not writable by this user {waited_s:.1} s after the export (udev sets the \
+         channel's files to group gpio, mode 0660: is the udev rule installed and the user in \
+         group gpio?){last}"
+    )]
+    NotWritable {
+        /// The file.
+        path: String,
+        /// How long it waited (s).
+        waited_s: f64,
+        /// The last error from trying, if a write was tried.
+        last: String,
+    },
+}
+
+impl PwmOpenError {
+    /// Whether trying again later may work (a start-up race rather than missing hardware):
+    /// a host should exit with a status that lets its supervisor restart it.
+    pub fn is_transient(&self) -> bool {
+        matches!(self, PwmOpenError::NotWritable { .. })
+    }
+}
+
+/// This process's effective uid and its groups, from `/proc/self/status`.
+fn credentials() -> Option<(u32, Vec<u32>)> {
+    let status = fs::read_to_string("/proc/self/status").ok()?;
+    let field = |name: &str| {
+        status
+            .lines()
+            .find_map(|l| l.strip_prefix(name))
+            .map(|rest| {
+                rest.split_whitespace()
+                    .filter_map(|n| n.parse::<u32>().ok())
+                    .collect::<Vec<_>>()
+            })
+    };
+    let uid = *field("Uid:")?.get(1)?;
+    let mut groups = field("Groups:").unwrap_or_default();
+    groups.push(*field("Gid:")?.get(1)?);
+    Some((uid, groups))
+}
+
+/// Whether the mode bits let this process write `path`: the owner's bit if we own it, the
+/// group's if we are in its group, else the others'. Root is judged by the bits as well (it
+/// could write anyway): this is what an unprivileged service user will meet.
+fn mode_allows_write(path: &Path, who: &Option<(u32, Vec<u32>)>) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    let Ok(m) = fs::metadata(path) else {
+        return false;
+    };
+    let mode = m.mode();
+    match who {
+        Some((uid, _)) if m.uid() == *uid => mode & 0o200 != 0,
+        Some((_, groups)) if groups.contains(&m.gid()) => mode & 0o020 != 0,
+        Some(_) => mode & 0o002 != 0,
+        // Credentials unknown: only an actual write can tell.
+        None => true,
+    }
+}
+
 impl SysfsPwm {
-    /// Export channel `channel` of `pwmchip{chip}`, set its period and enable it at duty 0.
-    pub fn open(chip: u32, channel: u32, frequency_hz: f64) -> std::io::Result<Self> {
-        let chip_dir = PathBuf::from(format!("/sys/class/pwm/pwmchip{chip}"));
+    /// Export channel `channel` of `pwmchip{chip}`, set its period and enable it at duty 0,
+    /// waiting (at most [`UdevWait::default`]) for udev to make the files writable.
+    pub fn open(chip: u32, channel: u32, frequency_hz: f64) -> Result<Self, PwmOpenError> {
+        Self::open_in(
+            Path::new("/sys/class/pwm"),
+            chip,
+            channel,
+            frequency_hz,
+            UdevWait::default(),
+        )
+    }
+
+    /// [`open`](Self::open) under another sysfs PWM folder (tests).
+    ///
+    /// Exporting creates `pwm{channel}/` with its files owned by root; udev then gives them to
+    /// group `gpio`. The driver waits until the mode bits of `period`, `duty_cycle` and
+    /// `enable` let this process write them, then writes, retrying a refused write, all within
+    /// `wait.timeout`; only then does it fail, saying which file and why.
+    pub fn open_in(
+        root: &Path,
+        chip: u32,
+        channel: u32,
+        frequency_hz: f64,
+        wait: UdevWait,
+    ) -> Result<Self, PwmOpenError> {
+        let start = Instant::now();
+        let chip_dir = root.join(format!("pwmchip{chip}"));
+        if !chip_dir.exists() {
+            return Err(PwmOpenError::NoChip {
+                path: chip_dir.display().to_string(),
+            });
+        }
         let dir = chip_dir.join(format!("pwm{channel}"));
+        let who = credentials();
+        let not_writable = |path: &Path, last: String| PwmOpenError::NotWritable {
+            path: path.display().to_string(),
+            waited_s: start.elapsed().as_secs_f64(),
+            last,
+        };
+        // Write `value` to `path`, retrying until the deadline: udev may still be at work.
+        let write = |path: &Path, value: &str| -> Result<(), PwmOpenError> {
+            loop {
+                match fs::write(path, value) {
+                    Ok(()) => return Ok(()),
+                    Err(e) if start.elapsed() >= wait.timeout => {
+                        return Err(not_writable(path, format!("; writing {value}: {e}")));
+                    }
+                    Err(_) => std::thread::sleep(wait.poll),
+                }
+            }
+        };
         if !dir.exists() {
-            fs::write(chip_dir.join("export"), channel.to_string())?;
-            // udev changes the new files' permissions a moment after the export.
-            let start = Instant::now();
-            while !dir.join("period").exists() && start.elapsed() < Duration::from_secs(1) {
-                std::thread::sleep(Duration::from_millis(10));
+            // The chip's `export` is given to group gpio by udev at boot: the same race.
+            write(&chip_dir.join("export"), &channel.to_string())?;
+        }
+        for name in ["period", "duty_cycle", "enable"] {
+            let path = dir.join(name);
+            while !mode_allows_write(&path, &who) {
+                if start.elapsed() >= wait.timeout {
+                    let last = if path.exists() {
+                        String::new()
+                    } else {
+                        "; the file does not exist yet".to_string()
+                    };
+                    return Err(not_writable(&path, last));
+                }
+                std::thread::sleep(wait.poll);
             }
         }
         let period_ns = (1e9 / frequency_hz).round() as u64;
-        // The kernel refuses a period shorter than the current duty: zero the duty first.
+        // The kernel refuses a period shorter than the current duty: zero the duty first (it
+        // fails harmlessly while the period is still 0).
         let _ = fs::write(dir.join("duty_cycle"), "0");
-        fs::write(dir.join("period"), period_ns.to_string())?;
-        fs::write(dir.join("duty_cycle"), "0")?;
-        fs::write(dir.join("enable"), "1")?;
+        write(&dir.join("period"), &period_ns.to_string())?;
+        write(&dir.join("duty_cycle"), "0")?;
+        write(&dir.join("enable"), "1")?;
         Ok(Self { dir, period_ns })
     }
 }
@@ -132,6 +300,7 @@ fn i2c(path: &str) -> Result<I2cdev, OpenError> {
         path: path.into(),
         message: e.to_string(),
         hint: "; enable it with dtparam=i2c_arm=on in /boot/config.txt and add the user to group i2c",
+        transient: false,
     })
 }
 
@@ -147,6 +316,7 @@ fn line(
         path: path.into(),
         message: e.to_string(),
         hint: "; is another program holding the line? add the user to group gpio",
+        transient: false,
     };
     let flags = if output {
         LineRequestFlags::OUTPUT
@@ -172,6 +342,7 @@ pub fn open(config: &DeviceConfig) -> Result<PiDevices, OpenError> {
         path: gpio_path.into(),
         message: e.to_string(),
         hint: "",
+        transient: false,
     })?;
     let m = &config.mass;
     let pwm = SysfsPwm::open(m.pwm_chip, m.pwm_channel, 1e6 / m.calibration.period_us).map_err(|e| OpenError {
@@ -180,8 +351,13 @@ pub fn open(config: &DeviceConfig) -> Result<PiDevices, OpenError> {
             .join(format!("pwmchip{}/pwm{}", m.pwm_chip, m.pwm_channel))
             .display()
             .to_string(),
+        transient: e.is_transient(),
         message: e.to_string(),
-        hint: "; enable it with dtoverlay=pwm,pin=18,func=2 in /boot/config.txt (docs/deployment.md)",
+        hint: if e.is_transient() {
+            ""
+        } else {
+            "; enable it with dtoverlay=pwm,pin=18,func=2 in /boot/config.txt (docs/deployment.md)"
+        },
     })?;
     let p = &config.pump;
     let buses = Buses {
@@ -214,4 +390,24 @@ pub fn open(config: &DeviceConfig) -> Result<PiDevices, OpenError> {
         leak: line(&mut chip, gpio_path, config.leak.pin, false, "sepiida-leak")?,
     };
     Ok(Hardware::new(config, buses, MonotonicClock::new()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_clock_counts_from_boot() {
+        let up: f64 = fs::read_to_string("/proc/uptime")
+            .unwrap()
+            .split_whitespace()
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap();
+        let t = MonotonicClock::new().now_s();
+        // /proc/uptime has 10 ms steps; the two readings are microseconds apart.
+        assert!((t - up).abs() < 0.05, "clock {t} s, uptime {up} s");
+        assert!(t > 1.0, "since boot, not since the process started");
+    }
 }

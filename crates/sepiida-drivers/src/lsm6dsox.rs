@@ -20,11 +20,23 @@ const REG_WHO_AM_I: u8 = 0x0F;
 const REG_CTRL1_XL: u8 = 0x10;
 const REG_CTRL2_G: u8 = 0x11;
 const REG_CTRL3_C: u8 = 0x12;
+const REG_CTRL9_XL: u8 = 0x18;
+const REG_STATUS: u8 = 0x1E;
 const REG_OUTX_L_G: u8 = 0x22;
-/// CTRL3_C: SW_RESET.
+/// CTRL3_C: SW_RESET (self-clearing once the reset is done).
 const CTRL3_SW_RESET: u8 = 0x01;
 /// CTRL3_C: BDU (no torn high/low bytes) | IF_INC (burst reads), the rest default.
 const CTRL3_RUN: u8 = 0x44;
+/// CTRL9_XL: I3C_disable. The part starts with its I3C interface on, which can take SDA
+/// activity for I3C traffic; on a plain I2C bus ST's start-up turns it off.
+const CTRL9_I3C_DISABLE: u8 = 0x02;
+/// STATUS_REG: XLDA (accelerometer data ready) | GDA (gyro data ready).
+const STATUS_XLDA_GDA: u8 = 0x03;
+/// Polls of SW_RESET, 100 µs apart: the reset takes ~50 µs (datasheet), 10 ms is generous.
+const RESET_POLLS: u32 = 100;
+/// Polls of STATUS_REG, 1 ms apart, for the first sample after the ODR is set: 1/ODR plus
+/// the turn-on time (tens of ms for the gyro at 104 Hz); 250 ms bounds it.
+const DATA_READY_POLLS: u32 = 250;
 /// Standard gravity (m/s²) for g → m/s².
 pub const G: f64 = 9.80665;
 
@@ -194,6 +206,16 @@ pub enum ImuError {
     /// Not configured yet.
     #[error("LSM6DSOX: not initialised")]
     NotInitialised,
+    /// A start-up step did not finish in its time.
+    #[error("LSM6DSOX at 0x{address:02X}: {what} after {waited_ms} ms")]
+    Timeout {
+        /// Its address.
+        address: u8,
+        /// What did not happen.
+        what: &'static str,
+        /// How long it was given (ms).
+        waited_ms: u32,
+    },
 }
 
 /// One three-axis reading in the body frame.
@@ -243,17 +265,51 @@ impl<I2C: I2c> Lsm6dsox<I2C> {
             .map_err(|e| self.bus(e))
     }
 
-    /// Check WHO_AM_I, reset and configure (start-up; waits 10 ms after the reset).
+    fn read_reg(&mut self, reg: u8) -> Result<u8, ImuError> {
+        let mut v = [0u8];
+        self.i2c
+            .write_read(self.address, &[reg], &mut v)
+            .map_err(|e| self.bus(e))?;
+        Ok(v[0])
+    }
+
+    /// Poll `reg` every `every_us` until `done(value)`, at most `polls` times.
+    fn poll(
+        &mut self,
+        delay: &mut impl DelayNs,
+        reg: u8,
+        done: impl Fn(u8) -> bool,
+        every_us: u32,
+        polls: u32,
+        what: &'static str,
+    ) -> Result<(), ImuError> {
+        for _ in 0..polls {
+            if done(self.read_reg(reg)?) {
+                return Ok(());
+            }
+            delay.delay_us(every_us);
+        }
+        if done(self.read_reg(reg)?) {
+            return Ok(());
+        }
+        Err(ImuError::Timeout {
+            address: self.address,
+            what,
+            waited_ms: every_us * polls / 1000,
+        })
+    }
+
+    /// ST's start-up sequence (the LSM6DSOX reference driver's read-data-polling example):
+    /// check WHO_AM_I; SW_RESET and poll until it clears; disable I3C; block data update;
+    /// full scales and output data rates; then wait (bounded) for STATUS_REG to say both the
+    /// accelerometer and the gyro have a sample, so that the first read is a real one.
     pub fn init(&mut self, delay: &mut impl DelayNs) -> Result<(), ImuError> {
         self.scale = None;
-        let mut id = [0u8];
-        self.i2c
-            .write_read(self.address, &[REG_WHO_AM_I], &mut id)
-            .map_err(|e| self.bus(e))?;
-        if id[0] != WHO_AM_I_VALUE {
+        let id = self.read_reg(REG_WHO_AM_I)?;
+        if id != WHO_AM_I_VALUE {
             return Err(ImuError::WrongId {
                 address: self.address,
-                found: id[0],
+                found: id,
             });
         }
         let s = self.settings;
@@ -263,12 +319,30 @@ impl<I2C: I2c> Lsm6dsox<I2C> {
             .ok_or_else(|| ImuError::Setting(format!("gyro ±{} °/s", s.gyro_range_dps)))?;
         let odr = ImuSettings::odr_code(s.odr_hz)
             .ok_or_else(|| ImuError::Setting(format!("ODR {} Hz", s.odr_hz)))?;
-        // A reset puts every register at its default whatever a previous run left.
+        // A reset puts every register at its default whatever a previous run left; the bit
+        // clears itself when the reset is done, and nothing written before then sticks.
         self.write_reg(REG_CTRL3_C, CTRL3_SW_RESET)?;
-        delay.delay_ms(10);
+        self.poll(
+            delay,
+            REG_CTRL3_C,
+            |v| v & CTRL3_SW_RESET == 0,
+            100,
+            RESET_POLLS,
+            "SW_RESET did not clear",
+        )?;
+        let ctrl9 = self.read_reg(REG_CTRL9_XL)?;
+        self.write_reg(REG_CTRL9_XL, ctrl9 | CTRL9_I3C_DISABLE)?;
         self.write_reg(REG_CTRL3_C, CTRL3_RUN)?;
         self.write_reg(REG_CTRL1_XL, (odr << 4) | (fs_xl << 2))?;
         self.write_reg(REG_CTRL2_G, (odr << 4) | fs_g)?;
+        self.poll(
+            delay,
+            REG_STATUS,
+            |v| v & STATUS_XLDA_GDA == STATUS_XLDA_GDA,
+            1000,
+            DATA_READY_POLLS,
+            "no accelerometer and gyro sample (STATUS_REG XLDA/GDA)",
+        )?;
         self.scale = Some((acc_lsb * G, (gyro_lsb).to_radians()));
         Ok(())
     }
@@ -351,11 +425,21 @@ mod tests {
         vec![
             T::write_read(A, vec![0x0F], vec![0x6C]),
             T::write(A, vec![0x12, 0x01]),
+            // Still resetting, then done (IF_INC is the default).
+            T::write_read(A, vec![0x12], vec![0x05]),
+            T::write_read(A, vec![0x12], vec![0x04]),
+            // I3C off: CTRL9_XL's default 0xE0 | I3C_disable.
+            T::write_read(A, vec![0x18], vec![0xE0]),
+            T::write(A, vec![0x18, 0xE2]),
             T::write(A, vec![0x12, 0x44]),
             // 104 Hz = 0100, ±4 g = 10 → 0100_1000.
             T::write(A, vec![0x10, 0x48]),
             // 104 Hz, ±250 °/s = 00 → 0100_0000.
             T::write(A, vec![0x11, 0x40]),
+            // No sample yet, then the accelerometer only, then both.
+            T::write_read(A, vec![0x1E], vec![0x00]),
+            T::write_read(A, vec![0x1E], vec![0x01]),
+            T::write_read(A, vec![0x1E], vec![0x03]),
         ]
     }
 

@@ -9,7 +9,7 @@ use crate::mission::DepthIntent;
 use crate::params::Params;
 
 /// Why the vehicle gave up its mission.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, schemars::JsonSchema)]
 pub enum AbortReason {
     /// Deeper than DEP_ABORT.
     Overdepth {
@@ -238,7 +238,7 @@ impl Persistence {
 }
 
 /// A warning the supervisor raises without aborting.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, schemars::JsonSchema)]
 pub enum Warning {
     /// Deeper than DEP_WARN.
     Depth {

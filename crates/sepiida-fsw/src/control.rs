@@ -11,7 +11,7 @@ use nalgebra::{Matrix2, Vector2};
 use sepiida_model::Vehicle;
 
 /// A pitch reference with its first two derivatives (for feed-forward).
-#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, schemars::JsonSchema)]
 pub struct PitchReference {
     /// θ_ref (rad).
     pub pitch_rad: f64,
@@ -19,13 +19,15 @@ pub struct PitchReference {
     pub rate_rad_s: f64,
     /// θ̈_ref (rad/s²).
     pub accel_rad_s2: f64,
-    /// Movable-mass offset that holds this pitch in the current flight condition, when known
-    /// (e.g. the steady-glide trim); otherwise the controller uses the at-rest balance.
+    /// Movable-mass offset that holds this pitch in the current flight condition (m), when
+    /// known (e.g. the steady-glide trim); otherwise the controller uses the at-rest balance.
     pub trim_r_p1_m: Option<f64>,
 }
 
 /// Which pitch controller a mission step uses.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize, serde::Serialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum ControllerKind {
     /// PID on the pitch error (the paper's controller, §6).
@@ -35,7 +37,7 @@ pub enum ControllerKind {
 }
 
 /// What a controller did this cycle (for logs and tuning).
-#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, schemars::JsonSchema)]
 pub struct ControlTerms {
     /// Proportional (or LQR state-feedback) part of r_p1 (m).
     pub p_m: f64,

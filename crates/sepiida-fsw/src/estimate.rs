@@ -5,7 +5,7 @@ use crate::hal::{ImuSample, PressureSample};
 use crate::params::Params;
 
 /// Why an estimate cannot be trusted.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, schemars::JsonSchema)]
 pub enum Validity {
     /// Fresh samples that pass every check.
     Valid,
@@ -99,7 +99,7 @@ pub struct PitchEstimator {
 }
 
 /// What the pitch estimator says.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, schemars::JsonSchema)]
 pub struct PitchEstimate {
     /// Pitch (rad, nose up).
     pub pitch_rad: f64,
@@ -229,7 +229,7 @@ pub struct DepthEstimator {
 }
 
 /// What the depth estimator says.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, schemars::JsonSchema)]
 pub struct DepthEstimate {
     /// Depth below the surface (m, positive down).
     pub depth_m: f64,

@@ -42,7 +42,7 @@ impl Mode {
 }
 
 /// Something that happened this cycle.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, schemars::JsonSchema)]
 pub enum Event {
     /// From the mission engine.
     Mission(MissionEvent),
@@ -54,7 +54,7 @@ pub enum Event {
     Surfaced,
     /// A device read or command failed (the name of the device).
     DeviceFault(String),
-    /// The step came late by this many periods.
+    /// The step came late by this many control periods (periods).
     MissedDeadline(u64),
     /// A tare was asked for away from the surface and not done.
     TareRefused {
@@ -64,13 +64,13 @@ pub enum Event {
 }
 
 /// Everything about one cycle, for the log and the link.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, schemars::JsonSchema)]
 pub struct CycleRecord {
     /// Time (s).
     pub t_s: f64,
     /// Mode name.
     pub mode: &'static str,
-    /// Active mission step.
+    /// Active mission step (index, from 0).
     pub step: Option<usize>,
     /// Pitch estimate.
     pub pitch: PitchEstimate,
@@ -92,7 +92,7 @@ pub struct CycleRecord {
     pub bladder_volume_m3: Option<f64>,
     /// Battery voltage (V).
     pub battery_v: Option<f64>,
-    /// Deadlines missed so far.
+    /// Deadlines missed so far (count).
     pub missed_deadlines: u64,
     /// What happened.
     pub events: Vec<Event>,

@@ -621,11 +621,11 @@ pub struct Guidance {
 }
 
 /// Something the mission engine did that goes in the log.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, schemars::JsonSchema)]
 pub enum MissionEvent {
     /// A step started.
     StepStarted {
-        /// Index in the mission.
+        /// Position in the mission (index, from 0).
         index: usize,
         /// Its kind.
         kind: &'static str,

@@ -1,15 +1,21 @@
 //! Flight-log cost: records per second for a ~300-byte JSON estimate record, into a writer
 //! that discards the bytes (the encoding and MCAP cost alone) and into a real file (with the
-//! once-a-second chunk writes), plus reading a 10 000-message log back.
+//! twice-a-second chunk writes), plus reading a 10 000-message log back; and the log's data
+//! rate with the flight software's real cycle records (a 300 s SITL yo), uncompressed and,
+//! in builds with the `lz4`/`zstd` features, compressed.
 //!
-//! Run with `cargo bench -p sepiida-log`; the record rate is each `thrpt` line.
+//! Run with `cargo bench -p sepiida-log` (add `--features lz4,zstd` for the compressed rates);
+//! the record rate is each `thrpt` line, the data rate the `log rate` lines.
 
 use std::hint::black_box;
 use std::io::{self, Cursor, Seek, SeekFrom, Write};
 use std::time::{Duration, Instant};
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use sepiida_log::{FlightLogWriter, LogMeta, WriterOptions, read_log};
+use sepiida_fsw::{CycleRecord, Mission, params::Registry};
+use sepiida_log::{Compression, FlightLogWriter, LogMeta, WriterOptions, read_log};
+use sepiida_model::{PAPER_VEHICLE_TOML, Vehicle};
+use sepiida_sim::sitl::{Sitl, SitlConfig};
 use serde::Serialize;
 
 /// What the estimator publishes each cycle; serializes to about 300 bytes of JSON.
@@ -150,5 +156,65 @@ fn read_records(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, write_records, read_records);
+/// The cycle records of the `missions/yo-2-8m.toml` SITL run (three yos and the surface).
+fn sitl_records() -> Vec<CycleRecord> {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../missions/yo-2-8m.toml"
+    ))
+    .unwrap();
+    let v = Vehicle::from_toml_str(PAPER_VEHICLE_TOML).unwrap();
+    let params = Registry::default();
+    let m = Mission::from_toml_str(&text, &v, params.values()).unwrap();
+    let mut sitl = Sitl::new(SitlConfig::new(v, m, params));
+    let mut out = Vec::new();
+    sitl.run(|r, _| out.push(r.clone())).unwrap();
+    out
+}
+
+/// The vehicle's log of `records` (channel `cycle`, as `sepiida fly --hardware` writes it).
+fn vehicle_log(records: &[CycleRecord], compression: Compression) -> Vec<u8> {
+    let options = WriterOptions {
+        compression,
+        ..WriterOptions::default()
+    };
+    let mut log =
+        FlightLogWriter::create_with_options(Cursor::new(Vec::new()), &meta(), options).unwrap();
+    let ch = log.channel_for::<CycleRecord>("cycle").unwrap();
+    for r in records {
+        log.write(ch, (r.t_s * 1e9).round() as u64, r).unwrap();
+    }
+    log.finish().unwrap().into_inner()
+}
+
+fn log_rate(c: &mut Criterion) {
+    let records = sitl_records();
+    let span_s = records.last().unwrap().t_s - records[0].t_s;
+    let codecs: Vec<(&str, Compression)> = vec![
+        ("uncompressed", Compression::None),
+        #[cfg(feature = "lz4")]
+        ("lz4", Compression::Lz4),
+        #[cfg(feature = "zstd")]
+        ("zstd", Compression::Zstd),
+    ];
+    let mut group = c.benchmark_group("sitl_cycle_log");
+    group.throughput(Throughput::Elements(records.len() as u64));
+    group.sample_size(10);
+    for (name, codec) in codecs {
+        let bytes = vehicle_log(&records, codec);
+        println!(
+            "log rate {name}: {:.1} kB/s of log time ({} cycle records over {span_s:.0} s, {} bytes; {:.2} GB a day)",
+            bytes.len() as f64 / span_s / 1e3,
+            records.len(),
+            bytes.len(),
+            bytes.len() as f64 / span_s * 86_400.0 / 1e9
+        );
+        group.bench_function(name, |b| {
+            b.iter(|| black_box(vehicle_log(&records, codec).len()))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, write_records, read_records, log_rate);
 criterion_main!(benches);

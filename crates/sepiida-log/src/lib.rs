@@ -90,12 +90,16 @@
 //! (finished, or abandoned the way a killed process leaves it) to try the tools on.
 #![warn(missing_docs)]
 
+mod clock;
 mod error;
 mod meta;
 mod reader;
+mod recover;
 mod writer;
 
+pub use clock::{CLOCK_RECORD_NAME, ClockTrust, LogClock, TimeBase};
 pub use error::LogError;
 pub use meta::{LogMeta, META_RECORD_NAME};
 pub use reader::{LogChannel, LogContents, LogEnd, LogMessage, read_log};
-pub use writer::{ChannelId, FlightLogWriter, PERMISSIVE_SCHEMA, WriterOptions};
+pub use recover::{Recovered, recover};
+pub use writer::{ChannelId, Compression, FlightLogWriter, PERMISSIVE_SCHEMA, WriterOptions};

@@ -6,7 +6,7 @@ use mcap::McapError;
 use mcap::records::Record;
 use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 
-use crate::{LogError, LogMeta, META_RECORD_NAME};
+use crate::{CLOCK_RECORD_NAME, LogClock, LogError, LogMeta, META_RECORD_NAME};
 
 /// One message of a log.
 #[derive(Debug, Clone, PartialEq)]
@@ -17,8 +17,12 @@ pub struct LogMessage {
     pub channel_id: u16,
     /// Per-channel sequence number: 0, 1, 2, … as written.
     pub sequence: u32,
-    /// Log time, nanoseconds on the flight software's clock.
+    /// MCAP log time: nanoseconds since the UNIX epoch, as the writer stamped it (see
+    /// [`LogClock`]).
     pub log_time_ns: u64,
+    /// The time the writer was given: log time less the clock record's offset (ns on the
+    /// flight software's clock). Equal to `log_time_ns` in a log without a clock record.
+    pub vehicle_time_ns: u64,
     /// The record as JSON. Floats read back bit for bit as written (serde_json is built with
     /// `float_roundtrip`).
     pub value: serde_json::Value,
@@ -57,6 +61,8 @@ pub enum LogEnd {
 pub struct LogContents {
     /// The `sepiida.log` metadata record, if the log has one.
     pub meta: Option<LogMeta>,
+    /// The `sepiida.clock` metadata record (how log time was stamped), if the log has one.
+    pub clock: Option<LogClock>,
     /// Every metadata record (name, map), in file order, the `sepiida.log` one included.
     pub metadata: Vec<(String, BTreeMap<String, String>)>,
     /// Channels in the order they were first seen.
@@ -81,6 +87,7 @@ impl LogContents {
     fn empty(end: LogEnd) -> Self {
         LogContents {
             meta: None,
+            clock: None,
             metadata: Vec::new(),
             channels: Vec::new(),
             messages: Vec::new(),
@@ -113,6 +120,87 @@ pub fn read_log(bytes: &[u8]) -> Result<LogContents, LogError> {
         return Err(LogError::NotMcap);
     }
 
+    let mut contents = LogContents::empty(LogEnd::Complete);
+    let mut schemas: HashMap<u16, (String, Vec<u8>)> = HashMap::new();
+    // MCAP channel ID to index in `contents.channels`.
+    let mut channel_index: HashMap<u16, usize> = HashMap::new();
+    contents.end = scan_data(bytes, |record| {
+        match record {
+            Record::Schema { header, data } => {
+                schemas.insert(header.id, (header.name, data.into_owned()));
+            }
+            Record::Channel(channel) => {
+                if channel.message_encoding != "json" {
+                    return Err(LogError::UnsupportedEncoding {
+                        topic: channel.topic,
+                        encoding: channel.message_encoding,
+                    });
+                }
+                if channel_index.contains_key(&channel.id) {
+                    return Ok(None);
+                }
+                let (schema_name, schema) = match schemas.get(&channel.schema_id) {
+                    Some((name, data)) => (name.clone(), serde_json::from_slice(data).ok()),
+                    None => (String::new(), None),
+                };
+                channel_index.insert(channel.id, contents.channels.len());
+                contents.channels.push(LogChannel {
+                    id: channel.id,
+                    topic: channel.topic,
+                    schema_name,
+                    schema,
+                    message_count: 0,
+                });
+            }
+            Record::Message { header, data } => {
+                let Some(&index) = channel_index.get(&header.channel_id) else {
+                    return Ok(Some(LogEnd::Damaged(format!(
+                        "message {} refers to channel {}, which the log never defined",
+                        header.sequence, header.channel_id
+                    ))));
+                };
+                let channel = &mut contents.channels[index];
+                let value =
+                    serde_json::from_slice(&data).map_err(|source| LogError::BadPayload {
+                        topic: channel.topic.clone(),
+                        sequence: header.sequence,
+                        source,
+                    })?;
+                channel.message_count += 1;
+                let offset = contents.clock.as_ref().map_or(0, |c| c.offset_ns);
+                contents.messages.push(LogMessage {
+                    topic: channel.topic.clone(),
+                    channel_id: header.channel_id,
+                    sequence: header.sequence,
+                    log_time_ns: header.log_time,
+                    vehicle_time_ns: header.log_time.saturating_sub(offset),
+                    value,
+                });
+            }
+            Record::Metadata(metadata) => {
+                if metadata.name == META_RECORD_NAME && contents.meta.is_none() {
+                    contents.meta = Some(LogMeta::from_record(&metadata.metadata));
+                }
+                if metadata.name == CLOCK_RECORD_NAME && contents.clock.is_none() {
+                    contents.clock = LogClock::from_record(&metadata.metadata);
+                }
+                contents.metadata.push((metadata.name, metadata.metadata));
+            }
+            _ => {}
+        }
+        Ok(None)
+    })?;
+    Ok(contents)
+}
+
+/// Feeds every record of the data section (what comes before DataEnd: the summary only
+/// repeats it) to `visit`, in file order, checking chunk CRCs before their records. Returns
+/// how the file ended: complete, cut short, damaged, or whatever `visit` returned to stop early.
+/// Errors from `visit`, and compressed chunks this build cannot read, are errors.
+pub(crate) fn scan_data(
+    bytes: &[u8],
+    mut visit: impl FnMut(Record<'_>) -> Result<Option<LogEnd>, LogError>,
+) -> Result<LogEnd, LogError> {
     // No record length limit: the reader's buffers only ever hold bytes fed to it, and the
     // feed below never offers more than the file has, so a corrupt length cannot make it
     // allocate. With a limit, a record cut short by truncation would read as "too large"
@@ -123,15 +211,9 @@ pub fn read_log(bytes: &[u8]) -> Result<LogContents, LogError> {
             .with_validate_data_section_crc(true)
             .with_validate_summary_section_crc(true),
     );
-    let mut contents = LogContents::empty(LogEnd::Complete);
-    let mut schemas: HashMap<u16, (String, Vec<u8>)> = HashMap::new();
-    // MCAP channel ID to index in `contents.channels`.
-    let mut channel_index: HashMap<u16, usize> = HashMap::new();
-    // The summary repeats schemas and channels; they were all seen in the data section.
     let mut in_summary = false;
     let mut rest = bytes;
-
-    contents.end = loop {
+    Ok(loop {
         let event = match reader.next_event() {
             None => break LogEnd::Complete,
             Some(Ok(event)) => event,
@@ -157,63 +239,11 @@ pub fn read_log(bytes: &[u8]) -> Result<LogContents, LogError> {
         match record {
             Record::DataEnd(_) => in_summary = true,
             _ if in_summary => {}
-            Record::Schema { header, data } => {
-                schemas.insert(header.id, (header.name, data.into_owned()));
-            }
-            Record::Channel(channel) => {
-                if channel.message_encoding != "json" {
-                    return Err(LogError::UnsupportedEncoding {
-                        topic: channel.topic,
-                        encoding: channel.message_encoding,
-                    });
+            record => {
+                if let Some(end) = visit(record)? {
+                    break end;
                 }
-                if channel_index.contains_key(&channel.id) {
-                    continue;
-                }
-                let (schema_name, schema) = match schemas.get(&channel.schema_id) {
-                    Some((name, data)) => (name.clone(), serde_json::from_slice(data).ok()),
-                    None => (String::new(), None),
-                };
-                channel_index.insert(channel.id, contents.channels.len());
-                contents.channels.push(LogChannel {
-                    id: channel.id,
-                    topic: channel.topic,
-                    schema_name,
-                    schema,
-                    message_count: 0,
-                });
             }
-            Record::Message { header, data } => {
-                let Some(&index) = channel_index.get(&header.channel_id) else {
-                    break LogEnd::Damaged(format!(
-                        "message {} refers to channel {}, which the log never defined",
-                        header.sequence, header.channel_id
-                    ));
-                };
-                let channel = &mut contents.channels[index];
-                let value =
-                    serde_json::from_slice(&data).map_err(|source| LogError::BadPayload {
-                        topic: channel.topic.clone(),
-                        sequence: header.sequence,
-                        source,
-                    })?;
-                channel.message_count += 1;
-                contents.messages.push(LogMessage {
-                    topic: channel.topic.clone(),
-                    channel_id: header.channel_id,
-                    sequence: header.sequence,
-                    log_time_ns: header.log_time,
-                    value,
-                });
-            }
-            Record::Metadata(metadata) => {
-                if metadata.name == META_RECORD_NAME && contents.meta.is_none() {
-                    contents.meta = Some(LogMeta::from_record(&metadata.metadata));
-                }
-                contents.metadata.push((metadata.name, metadata.metadata));
-            }
-            _ => {}
         }
-    };
-    Ok(contents)
+    })
 }

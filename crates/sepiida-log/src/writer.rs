@@ -4,10 +4,16 @@ use std::collections::BTreeMap;
 use std::fs::{File, OpenOptions};
 use std::io::{Seek, Write};
 use std::path::Path;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
 
 use mcap::records::MessageHeader;
 use serde::Serialize;
 
+use crate::clock::{LogClock, TimeBase};
 use crate::{LogError, LogMeta};
 
 /// Schema given to channels registered with [`FlightLogWriter::channel`]: any JSON object.
@@ -15,27 +21,141 @@ use crate::{LogError, LogMeta};
 /// schemaless-looking JSON messages anyway.
 pub const PERMISSIVE_SCHEMA: &str = r#"{"type":"object"}"#;
 
+/// How chunks are compressed.
+///
+/// The `mcap` crate (0.26) offers zstd and lz4, both as bindings to the C libraries (`zstd-sys`,
+/// `lz4-sys`); it has no pure-Rust codec. The default build has neither: chunks are stored
+/// uncompressed. The `lz4` and `zstd` features of this crate turn them on, for builds that
+/// accept C code.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Compression {
+    /// Uncompressed chunks (the only choice without the `lz4`/`zstd` features).
+    #[default]
+    None,
+    /// LZ4 frames (feature `lz4`, C code).
+    #[cfg(feature = "lz4")]
+    Lz4,
+    /// Zstandard (feature `zstd`, C code).
+    #[cfg(feature = "zstd")]
+    Zstd,
+}
+
+impl Compression {
+    fn to_mcap(self) -> Option<mcap::Compression> {
+        match self {
+            Compression::None => None,
+            #[cfg(feature = "lz4")]
+            Compression::Lz4 => Some(mcap::Compression::Lz4),
+            #[cfg(feature = "zstd")]
+            Compression::Zstd => Some(mcap::Compression::Zstd),
+        }
+    }
+}
+
 /// How often and in what units the writer pushes data to the file.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct WriterOptions {
     /// Log time between flushes, in nanoseconds. After every record whose log time is this far
     /// past the last flush, the open chunk is closed, written and the writer flushed. A killed
-    /// process therefore loses at most this much log time. Default 1 s: at the 50 Hz control
-    /// rate that is a few tens of kilobytes per chunk, small enough to lose, large enough that
+    /// process therefore loses at most this much log time. Default 0.5 s: at the 50 Hz control
+    /// rate that is some tens of kilobytes per chunk, small enough to lose, large enough that
     /// the chunk index stays short. Zero flushes after every record.
     pub flush_interval_ns: u64,
     /// Largest chunk, in bytes, before it is closed regardless of time. The open chunk lives in
     /// memory until it is closed, so this bounds the writer's memory. Default 1 MiB (the MCAP
     /// library's default), far above one second of flight-software output.
     pub chunk_size: u64,
+    /// Chunk compression. Default none (see [`Compression`]).
+    pub compression: Compression,
+    /// What the times given to `write` count from. Default [`TimeBase::SinceBoot`].
+    pub time_base: TimeBase,
+    /// For a log opened with [`FlightLogWriter::create_file`]: after a chunk closes, a
+    /// background thread puts the file on the disk (`fdatasync`), at most once per this much
+    /// wall-clock time; syncs asked for meanwhile are merged into the next. A power cut then
+    /// loses at most `flush_interval_ns` of log time (the open chunk) plus what closed since
+    /// the last sync began (≤ this interval and one sync's duration, in real time), and the
+    /// card sees at most one sync per interval however fast the log is written. Default
+    /// 0.25 s: ≤ 0.75 s plus one sync lost, ≤ 4 syncs per second. None: no background syncs
+    /// (only [`FlightLogWriter::sync`] and `finish`).
+    pub sync_interval: Option<Duration>,
 }
 
 impl Default for WriterOptions {
     fn default() -> Self {
         WriterOptions {
-            flush_interval_ns: 1_000_000_000,
+            flush_interval_ns: 500_000_000,
             chunk_size: mcap::WriteOptions::DEFAULT_CHUNK_SIZE,
+            compression: Compression::None,
+            time_base: TimeBase::SinceBoot,
+            sync_interval: Some(Duration::from_millis(250)),
         }
+    }
+}
+
+/// The background `fdatasync` of a log file: asked after each closed chunk, rate-limited.
+struct Syncer {
+    requests: Option<SyncSender<()>>,
+    thread: Option<JoinHandle<()>>,
+    completed: Arc<AtomicU64>,
+    failed: Arc<AtomicU64>,
+}
+
+impl Syncer {
+    fn start(file: File, interval: Duration) -> std::io::Result<Self> {
+        // One pending request is enough: a sync that has not started yet covers every chunk
+        // closed before it starts.
+        let (tx, rx) = sync_channel::<()>(1);
+        let completed = Arc::new(AtomicU64::new(0));
+        let failed = Arc::new(AtomicU64::new(0));
+        let (c, f) = (completed.clone(), failed.clone());
+        let thread = std::thread::Builder::new()
+            .name("log-fsync".into())
+            .spawn(move || Self::run(file, interval, rx, &c, &f))?;
+        Ok(Syncer {
+            requests: Some(tx),
+            thread: Some(thread),
+            completed,
+            failed,
+        })
+    }
+
+    fn run(file: File, interval: Duration, rx: Receiver<()>, done: &AtomicU64, bad: &AtomicU64) {
+        let mut last: Option<Instant> = None;
+        while rx.recv().is_ok() {
+            if let Some(wait) = last.map(|l| interval.saturating_sub(l.elapsed()))
+                && !wait.is_zero()
+            {
+                std::thread::sleep(wait);
+            }
+            // Requests that came while waiting are covered by this sync.
+            while rx.try_recv().is_ok() {}
+            last = Some(Instant::now());
+            match file.sync_data() {
+                Ok(()) => done.fetch_add(1, Ordering::Relaxed),
+                Err(_) => bad.fetch_add(1, Ordering::Relaxed),
+            };
+        }
+    }
+
+    fn request(&self) {
+        if let Some(tx) = &self.requests {
+            // Full: a sync is already pending and will cover this chunk too.
+            let _ = tx.try_send(());
+        }
+    }
+
+    /// Stop the thread after any sync it has started or been asked for.
+    fn stop(&mut self) {
+        self.requests = None;
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+impl Drop for Syncer {
+    fn drop(&mut self) {
+        self.stop();
     }
 }
 
@@ -67,9 +187,13 @@ pub struct FlightLogWriter<W: Write + Seek> {
     flushed_ns: Option<u64>,
     /// Reused for every record, so a write allocates nothing once it has grown.
     payload: Vec<u8>,
+    /// How the times given to `write` become log times.
+    clock: LogClock,
     /// A second handle on the log file for `sync`, when the writer opened the file itself: the
     /// MCAP writer owns the first and offers no way to borrow it.
     sync_handle: Option<File>,
+    /// The background syncs, for a file opened by the writer with a `sync_interval`.
+    syncer: Option<Syncer>,
 }
 
 impl<W: Write + Seek> FlightLogWriter<W> {
@@ -89,10 +213,10 @@ impl<W: Write + Seek> FlightLogWriter<W> {
         options: WriterOptions,
     ) -> Result<Self, LogError> {
         let metadata = meta.to_record()?;
+        let clock = LogClock::now(options.time_base);
         let mcap_options = mcap::WriteOptions::new()
-            // No compression: zstd and lz4 are C code (default features off), and an
-            // uncompressed chunk cut short still holds readable records.
-            .compression(None)
+            // None by default: the mcap crate's zstd and lz4 are C code (see `Compression`).
+            .compression(options.compression.to_mcap())
             .use_chunks(true)
             .chunk_size(Some(options.chunk_size))
             // Despite its name this only makes the writer assemble each chunk in memory and
@@ -108,6 +232,7 @@ impl<W: Write + Seek> FlightLogWriter<W> {
             ));
         let mut mcap = mcap::Writer::with_options(writer, mcap_options)?;
         mcap.write_metadata(&metadata)?;
+        mcap.write_metadata(&clock.to_record())?;
         // A log that already names its vehicle is listable even if the process dies in its
         // first second.
         mcap.flush()?;
@@ -118,8 +243,27 @@ impl<W: Write + Seek> FlightLogWriter<W> {
             newest_ns: None,
             flushed_ns: None,
             payload: Vec::with_capacity(1024),
+            clock,
             sync_handle: None,
+            syncer: None,
         })
+    }
+
+    /// How this log's times are stamped (also in its `sepiida.clock` metadata record).
+    pub fn clock(&self) -> &LogClock {
+        &self.clock
+    }
+
+    /// Registers a JSON channel for `topic` whose schema is the JSON Schema (2020-12) of `T`,
+    /// derived from its serde form, field descriptions from its doc comments; the schema is
+    /// named after the type. Foxglove offers the fields for plotting before any message, and
+    /// generic readers can check each message against it.
+    pub fn channel_for<T: schemars::JsonSchema + ?Sized>(
+        &mut self,
+        topic: &str,
+    ) -> Result<ChannelId, LogError> {
+        let schema = schemars::SchemaGenerator::default().into_root_schema_for::<T>();
+        self.channel_with_schema(topic, &T::schema_name(), schema.as_value())
     }
 
     /// Registers a JSON channel for `topic` with the [`PERMISSIVE_SCHEMA`], named after the
@@ -197,11 +341,12 @@ impl<W: Write + Seek> FlightLogWriter<W> {
                 topic: state.topic.clone(),
             });
         }
+        let stamped_ns = self.clock.log_time_ns(log_time_ns);
         let header = MessageHeader {
             channel_id: state.mcap_id,
             sequence: state.next_sequence,
-            log_time: log_time_ns,
-            publish_time: log_time_ns,
+            log_time: stamped_ns,
+            publish_time: stamped_ns,
         };
         self.mcap.write_to_known_channel(&header, &self.payload)?;
         state.next_sequence = state.next_sequence.wrapping_add(1);
@@ -229,7 +374,21 @@ impl<W: Write + Seek> FlightLogWriter<W> {
     pub fn flush(&mut self) -> Result<(), LogError> {
         self.mcap.flush()?;
         self.flushed_ns = self.newest_ns.or(self.flushed_ns);
+        if let Some(s) = &self.syncer {
+            s.request();
+        }
         Ok(())
+    }
+
+    /// Background syncs done so far, and failed (a failing sync is counted, not fatal: the
+    /// data is still with the operating system; `finish` syncs once more and reports).
+    pub fn background_syncs(&self) -> (u64, u64) {
+        self.syncer.as_ref().map_or((0, 0), |s| {
+            (
+                s.completed.load(Ordering::Relaxed),
+                s.failed.load(Ordering::Relaxed),
+            )
+        })
     }
 
     /// Number of records written so far on `channel`.
@@ -247,8 +406,10 @@ impl<W: Write + Seek> FlightLogWriter<W> {
         let FlightLogWriter {
             mut mcap,
             sync_handle,
+            syncer,
             ..
         } = self;
+        drop(syncer);
         mcap.finish()?;
         let mut inner = mcap.into_inner();
         inner.flush()?;
@@ -272,14 +433,20 @@ impl FlightLogWriter<File> {
             .create_new(true)
             .open(path.as_ref())?;
         let sync_handle = file.try_clone()?;
+        let syncer = match options.sync_interval {
+            Some(interval) => Some(Syncer::start(file.try_clone()?, interval)?),
+            None => None,
+        };
         let mut writer = Self::create_with_options(file, meta, options)?;
         writer.sync_handle = Some(sync_handle);
+        writer.syncer = syncer;
         Ok(writer)
     }
 
-    /// Flushes, then asks the operating system to put the log's data on the disk
-    /// (`fdatasync`). This is what survives a power cut; it costs milliseconds on an SD card,
-    /// so the host process chooses how often (every few seconds in flight, say), not the writer.
+    /// Flushes, then puts the log's data on the disk (`fdatasync`) before returning. This is
+    /// what survives a power cut; it costs milliseconds on an SD card, which is why the writer
+    /// does it on its own in a background thread ([`WriterOptions::sync_interval`]); call this
+    /// where the host must know the data is on the disk.
     pub fn sync(&mut self) -> Result<(), LogError> {
         self.flush()?;
         if let Some(file) = &self.sync_handle {

@@ -84,7 +84,7 @@ fn assert_loses_at_most_a_second(read: &[LogMessage], written: &[(&str, u64, ser
     assert!(read.len() <= written.len());
     for (got, want) in read.iter().zip(written) {
         assert_eq!(
-            (got.topic.as_str(), got.log_time_ns, &got.value),
+            (got.topic.as_str(), got.vehicle_time_ns, &got.value),
             (want.0, want.1, &want.2)
         );
     }
@@ -162,7 +162,7 @@ fn killed_writer_with_a_short_flush_interval_loses_less() {
     let persisted = file.0.borrow().persisted.clone();
     std::mem::forget(log);
     let contents = read_log(&persisted).unwrap();
-    let last = contents.messages.last().unwrap().log_time_ns;
+    let last = contents.messages.last().unwrap().vehicle_time_ns;
     assert!(
         249 * CYCLE_NS - last < 100_000_000,
         "last persisted at {last} ns"

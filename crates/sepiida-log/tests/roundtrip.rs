@@ -77,7 +77,7 @@ fn ten_thousand_records_read_back_in_order() {
 
     for (i, message) in contents.messages.iter().enumerate() {
         let cycle = (i / 2) as u64;
-        assert_eq!(message.log_time_ns, cycle * STEP_NS);
+        assert_eq!(message.vehicle_time_ns, cycle * STEP_NS);
         assert_eq!(message.sequence as u64, cycle);
         assert_eq!(message.value["cycle"], cycle);
         if i % 2 == 0 {
@@ -105,9 +105,15 @@ fn finished_log_is_indexed_for_the_mcap_summary_reader() {
     let stats = summary.stats.as_ref().expect("statistics");
     assert_eq!(stats.message_count, 10_000);
     assert_eq!(stats.channel_count, 2);
-    assert_eq!(stats.metadata_count, 1);
-    assert_eq!(stats.message_start_time, 0);
-    assert_eq!(stats.message_end_time, 4_999 * STEP_NS);
+    // `sepiida.log` and `sepiida.clock`.
+    assert_eq!(stats.metadata_count, 2);
+    let offset = read_log(&bytes)
+        .unwrap()
+        .clock
+        .expect("a clock record")
+        .offset_ns;
+    assert_eq!(stats.message_start_time, offset);
+    assert_eq!(stats.message_end_time, offset + 4_999 * STEP_NS);
     let by_topic: BTreeMap<_, _> = stats
         .channel_message_counts
         .iter()
@@ -118,10 +124,10 @@ fn finished_log_is_indexed_for_the_mcap_summary_reader() {
         BTreeMap::from([("command".into(), 5_000), ("estimate".into(), 5_000)])
     );
 
-    // One chunk per second of log time (the flush interval), each with message indexes that
-    // point at real messages.
+    // One chunk per half second of log time (the flush interval), each with message indexes
+    // that point at real messages.
     assert!(
-        (49..=51).contains(&summary.chunk_indexes.len()),
+        (99..=101).contains(&summary.chunk_indexes.len()),
         "{} chunks",
         summary.chunk_indexes.len()
     );
@@ -132,8 +138,9 @@ fn finished_log_is_indexed_for_the_mcap_summary_reader() {
         indexed += indexes.values().map(Vec::len).sum::<usize>();
     }
     assert_eq!(indexed, 10_000);
-    assert_eq!(summary.metadata_indexes.len(), 1);
+    assert_eq!(summary.metadata_indexes.len(), 2);
     assert_eq!(summary.metadata_indexes[0].name, "sepiida.log");
+    assert_eq!(summary.metadata_indexes[1].name, "sepiida.clock");
 
     // The MCAP crate's own streaming reader reads the whole file without complaint.
     let streamed = mcap::MessageStream::new(&bytes)

@@ -91,10 +91,21 @@ fn damaged_bytes_never_panic_and_never_invent_messages() {
             };
             // A flipped byte inside a chunk fails its CRC, so the messages read are still the
             // log's own; a flipped length or opcode may cut reading short or be an error.
+            // (`vehicle_time_ns` is derived from the clock metadata record, which MCAP does
+            // not checksum on its own: a flip there changes the derived time, not a message.)
+            let raw = |m: &sepiida_log::LogMessage| {
+                (
+                    m.topic.clone(),
+                    m.channel_id,
+                    m.sequence,
+                    m.log_time_ns,
+                    m.value.clone(),
+                )
+            };
             if let Ok(contents) = result {
                 for message in &contents.messages {
                     assert!(
-                        full.messages.contains(message),
+                        full.messages.iter().any(|f| raw(f) == raw(message)),
                         "byte {i} ^ {flip:#04x} produced {message:?}"
                     );
                 }

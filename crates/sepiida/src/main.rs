@@ -10,6 +10,7 @@ mod fly;
 mod gcs;
 mod hull;
 mod inputs;
+mod log_recover;
 mod output;
 mod params_file;
 mod scenarios;
@@ -98,6 +99,9 @@ enum Command {
     /// vehicle running `sepiida fly`, over MAVLink.
     #[command(after_help = gcs::EXIT_STATUS_HELP)]
     Gcs(gcs::GcsArgs),
+    /// Flight logs: `log recover FILE` turns a killed log into a finished one.
+    #[command(after_help = EXIT_STATUS_HELP)]
+    Log(log_recover::LogArgs),
 }
 
 #[derive(Debug, Args)]
@@ -153,6 +157,7 @@ fn main() -> ExitCode {
         Command::Mission(a) => sitl::mission_cmd::run(a),
         Command::Fly(a) => fly::run(a),
         Command::Gcs(a) => gcs::run(a),
+        Command::Log(a) => log_recover::run(a),
     };
     match result {
         Ok(code) => code,

@@ -145,7 +145,8 @@ fn tune_a_gain_fly_a_mission_watch_it_abort_it_and_read_the_log_back() {
     assert!(refused.contains("allowed [0, 2]"), "{refused}");
     assert!(refused.contains("it stays 0.35"), "{refused}");
     let list = ok(&fly.gcs(&["param", "list"], &dir));
-    assert!(list.contains("33 parameters"), "{list}");
+    let count = format!("{} parameters", sepiida_fsw::params::SPECS.len());
+    assert!(list.contains(&count), "{list}");
     assert!(
         list.lines()
             .any(|l| l.starts_with("PIT_KP") && l.contains("0.35*")),

@@ -10,35 +10,44 @@ use std::time::{SystemTime, UNIX_EPOCH};
 
 use anyhow::Context;
 use sepiida_fsw::{CycleRecord, Event};
-use sepiida_log::{ChannelId, FlightLogWriter, LogMeta, WriterOptions};
+use sepiida_log::{ChannelId, FlightLogWriter, LogMeta, TimeBase, WriterOptions};
 use sepiida_model::idx;
 use sepiida_sim::sitl::Truth;
 use serde::Serialize;
 
 /// The plant's true state at a cycle (the same instant as the cycle's record).
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, schemars::JsonSchema)]
 struct TruthRecord {
+    /// Simulated time (s).
     t_s: f64,
+    /// Horizontal distance travelled (m).
     x_m: f64,
+    /// True depth (m, positive down).
     depth_m: f64,
+    /// True pitch (deg, nose up).
     pitch_deg: f64,
     /// Movable-mass stroke position r_m (m).
     mass_position_m: f64,
+    /// Bladder volume (m³).
     bladder_m3: f64,
+    /// Speed through the water (m/s).
     speed_m_s: f64,
 }
 
 /// One event, with when and in which step it happened. A bare `Event` is not always a JSON
 /// object (`"Surfaced"`), and MCAP JSON messages must be.
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, schemars::JsonSchema)]
 pub(crate) struct EventRecord<'a> {
+    /// Flight-software time of the cycle (s).
     pub(crate) t_s: f64,
+    /// Active mission step (index, from 0).
     pub(crate) step: Option<usize>,
     /// The variant's name, for filtering (`Abort`, `Warning`, `Mission`, …).
     pub(crate) kind: &'static str,
     /// For an abort, the reason's stable code (`LEAK`, …).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub(crate) reason: Option<&'static str>,
+    /// The event itself.
     pub(crate) event: &'a Event,
 }
 
@@ -91,14 +100,23 @@ impl FlightLog {
     /// Create `path`; an existing file is never replaced (the writer opens with
     /// `create_new`), since a flight log is a record of what happened.
     pub fn create(path: &Path, meta: &LogMeta) -> anyhow::Result<Self> {
-        let mut writer = FlightLogWriter::create_file(path, meta, WriterOptions::default())
-            .with_context(|| format!("cannot create the flight log {}", path.display()))?;
-        let mut channel = |topic: &str| {
-            writer
-                .channel(topic)
-                .with_context(|| format!("cannot add channel `{topic}` to {}", path.display()))
+        // The simulated clock starts at 0 with the run, which starts with its log.
+        let options = WriterOptions {
+            time_base: TimeBase::SinceCreation,
+            ..WriterOptions::default()
         };
-        let (cycle, truth, event) = (channel("cycle")?, channel("truth")?, channel("event")?);
+        let mut writer = FlightLogWriter::create_file(path, meta, options)
+            .with_context(|| format!("cannot create the flight log {}", path.display()))?;
+        let context = |topic: &str| format!("cannot add channel `{topic}` to {}", path.display());
+        let cycle = writer
+            .channel_for::<CycleRecord>("cycle")
+            .with_context(|| context("cycle"))?;
+        let truth = writer
+            .channel_for::<TruthRecord>("truth")
+            .with_context(|| context("truth"))?;
+        let event = writer
+            .channel_for::<EventRecord>("event")
+            .with_context(|| context("event"))?;
         Ok(Self {
             writer,
             cycle,

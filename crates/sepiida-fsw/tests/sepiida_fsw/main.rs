@@ -1,0 +1,4 @@
+//! Integration tests of `sepiida-fsw`, one binary (`tests/sepiida_fsw/`), one module per
+//! concern.
+
+mod record_schema;

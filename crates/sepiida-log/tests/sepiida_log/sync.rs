@@ -1,0 +1,96 @@
+//! Closed chunks are put on the disk by a background thread, at a bounded rate.
+
+use std::time::{Duration, Instant};
+
+use sepiida_log::{FlightLogWriter, LogMeta, WriterOptions};
+use serde_json::json;
+
+fn scratch(tag: &str) -> std::path::PathBuf {
+    let p = std::env::temp_dir().join(format!("sepiida-log-{tag}-{}.mcap", std::process::id()));
+    let _ = std::fs::remove_file(&p);
+    p
+}
+
+fn wait_for(log: &FlightLogWriter<std::fs::File>, n: u64) -> u64 {
+    let start = Instant::now();
+    while log.background_syncs().0 < n && start.elapsed() < Duration::from_secs(5) {
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    log.background_syncs().0
+}
+
+#[test]
+fn each_closed_chunk_is_synced_when_written_at_the_pace_of_a_flight() {
+    let path = scratch("sync-paced");
+    let options = WriterOptions {
+        flush_interval_ns: 50_000_000,
+        sync_interval: Some(Duration::from_millis(20)),
+        ..WriterOptions::default()
+    };
+    let mut log = FlightLogWriter::create_file(&path, &LogMeta::default(), options).unwrap();
+    let ch = log.channel("x").unwrap();
+    // 0.6 s of records at 100 Hz in real time: a chunk closes every 50 ms, 11 in all, each
+    // more than the sync interval after the last.
+    for i in 0..60u64 {
+        log.write(ch, i * 10_000_000, &json!({"i": i})).unwrap();
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let syncs = wait_for(&log, 11);
+    // On a loaded machine a slow sync can absorb the next request; most chunks get their own.
+    assert!(
+        (6..=12).contains(&syncs),
+        "{syncs} syncs for 11 closed chunks"
+    );
+    assert_eq!(log.background_syncs().1, 0, "no sync failed");
+    log.finish().unwrap();
+    std::fs::remove_file(&path).unwrap();
+}
+
+#[test]
+fn a_fast_writer_does_not_sync_faster_than_the_interval() {
+    let path = scratch("sync-fast");
+    let options = WriterOptions {
+        flush_interval_ns: 1_000_000,
+        sync_interval: Some(Duration::from_millis(100)),
+        ..WriterOptions::default()
+    };
+    let mut log = FlightLogWriter::create_file(&path, &LogMeta::default(), options).unwrap();
+    let ch = log.channel("x").unwrap();
+    // A lockstep simulation: thousands of chunks in a fraction of a second.
+    let start = Instant::now();
+    let mut i = 0u64;
+    while start.elapsed() < Duration::from_millis(450) {
+        log.write(ch, i * 1_000_000, &json!({"i": i})).unwrap();
+        i += 1;
+    }
+    let chunks = i;
+    let syncs = wait_for(&log, 1);
+    let bound = start.elapsed().as_millis() as u64 / 100 + 1;
+    assert!(chunks > 1000, "{chunks}");
+    assert!(
+        (1..=bound).contains(&syncs),
+        "{syncs} syncs in {:?} (at most {bound})",
+        start.elapsed()
+    );
+    log.finish().unwrap();
+    std::fs::remove_file(&path).unwrap();
+}
+
+#[test]
+fn no_background_syncs_when_turned_off() {
+    let path = scratch("sync-off");
+    let options = WriterOptions {
+        flush_interval_ns: 0,
+        sync_interval: None,
+        ..WriterOptions::default()
+    };
+    let mut log = FlightLogWriter::create_file(&path, &LogMeta::default(), options).unwrap();
+    let ch = log.channel("x").unwrap();
+    for i in 0..100u64 {
+        log.write(ch, i, &json!({"i": i})).unwrap();
+    }
+    std::thread::sleep(Duration::from_millis(50));
+    assert_eq!(log.background_syncs(), (0, 0));
+    log.finish().unwrap();
+    std::fs::remove_file(&path).unwrap();
+}
