@@ -1,4 +1,9 @@
-//! Integration tests of `sepiida-sim`, one binary (`tests/sepiida_sim/`), one module per
-//! concern.
+//! `sepiida-sim`'s integration tests, one test binary: the paper's open-loop experiments,
+//! physics checks, scenario files, the flight software flown in lockstep SITL, and every
+//! injectable fault on every mission.
 
 mod fault_table;
+mod paper_scenarios;
+mod physics;
+mod scenario_file;
+mod sitl;

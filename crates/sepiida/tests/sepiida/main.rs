@@ -1,8 +1,12 @@
-//! Integration tests of the `sepiida` binary, one test binary (`tests/sepiida/`), one module
-//! per concern; the built binary is run in scratch folders.
+//! The `sepiida` binary's integration tests, one test binary (one link of the whole
+//! workspace instead of one per file). Each module is one concern; `common` holds the
+//! scratch folders and the run-the-binary helpers they share.
 
-#[path = "../common/mod.rs"]
+mod cli;
 mod common;
-
+mod gcs_e2e;
+mod gcs_pymavlink;
+mod hull_cli;
 mod log_recover;
+mod sitl_cli;
 mod sitl_faults;
