@@ -356,8 +356,21 @@ impl DeviceConfig {
                 ));
             }
             let osr = Osr::from_ratio(p.osr).ok_or_else(|| {
-                c.err("pressure.osr", p.osr, "256, 512, 1024, 2048, 4096 or 8192")
+                c.err(
+                    "pressure.osr",
+                    p.osr,
+                    "256, 512, 1024, 2048, 4096, or 8192 on the 02BA",
+                )
             })?;
+            // The current MS5837-30BA datasheet lists OSR 256 to 4096 only (8192 appeared in
+            // an older revision); the 02BA's lists 8192. An unlisted command is a gamble.
+            if model == Model::Ba30 && osr == Osr::Osr8192 {
+                return Err(c.err(
+                    "pressure.osr",
+                    p.osr,
+                    "256 to 4096 on the 30BA (its datasheet lists no OSR 8192)",
+                ));
+            }
             if !(1..=100).contains(&p.temperature_every) {
                 return Err(c.err(
                     "pressure.temperature_every",
@@ -723,7 +736,18 @@ mod tests {
     #[test]
     fn bad_values_name_file_key_value_and_range() {
         let cases = [
-            ("osr = 8192", "osr = 1000", "pressure.osr", "8192"),
+            (
+                "osr = 4096",
+                "osr = 1000",
+                "pressure.osr",
+                "8192 on the 02BA",
+            ),
+            (
+                "osr = 4096",
+                "osr = 8192",
+                "pressure.osr",
+                "256 to 4096 on the 30BA",
+            ),
             (
                 "model = \"30BA\"",
                 "model = \"30BAR\"",
@@ -743,7 +767,7 @@ mod tests {
                 "other than",
             ),
             (
-                "min_cm = 0.0",
+                "min_cm = 0.25",
                 "min_cm = -1.0",
                 "mass.min_cm",
                 "inside the stroke",
@@ -784,7 +808,7 @@ mod tests {
 
     #[test]
     fn typos_and_missing_keys_are_parse_errors_with_the_file() {
-        let e = DeviceConfig::from_toml_str(&with("osr = 8192", "osrr = 8192"), "dev.toml")
+        let e = DeviceConfig::from_toml_str(&with("osr = 4096", "osrr = 4096"), "dev.toml")
             .unwrap_err();
         assert!(matches!(e, ConfigError::Parse { .. }));
         let msg = e.to_string();

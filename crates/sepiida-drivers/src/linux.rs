@@ -17,6 +17,7 @@
 
 use crate::config::DeviceConfig;
 use crate::hardware::{Buses, Hardware};
+use embedded_hal::i2c;
 use embedded_hal::pwm::{ErrorKind, ErrorType, SetDutyCycle};
 use linux_embedded_hal::gpio_cdev::{Chip, LineRequestFlags};
 use linux_embedded_hal::{CdevPin, I2cdev};
@@ -29,7 +30,67 @@ use thiserror::Error;
 pub use linux_embedded_hal::Delay;
 
 /// The Pi's drivers.
-pub type PiDevices = Hardware<I2cdev, SysfsPwm, CdevPin, CdevPin, MonotonicClock>;
+pub type PiDevices = Hardware<PiI2c, SysfsPwm, CdevPin, CdevPin, MonotonicClock>;
+
+/// Linux's EREMOTEIO: what the Pi's I2C controller (i2c-bcm2835) returns when no device
+/// acknowledges its address.
+const EREMOTEIO: i32 = 121;
+
+/// `/dev/i2c-*` with the Pi's "no device" error named as one. linux-embedded-hal 0.5 reads
+/// only ENXIO as a missing acknowledge, and the BCM2835 controller reports it as EREMOTEIO,
+/// which would otherwise reach the self-test as a generic bus error instead of "missing".
+pub struct PiI2c(I2cdev);
+
+/// An I2C error of [`PiI2c`]: linux-embedded-hal's, classified again.
+#[derive(Debug)]
+pub struct PiI2cError(linux_embedded_hal::I2CError);
+
+impl PiI2cError {
+    fn errno(&self) -> Option<i32> {
+        use linux_embedded_hal::i2cdev::linux::LinuxI2CError;
+        match self.0.inner() {
+            LinuxI2CError::Errno(e) => Some(*e),
+            LinuxI2CError::Io(e) => e.raw_os_error(),
+        }
+    }
+}
+
+/// The error kind of an I2C failure with this errno, given linux-embedded-hal's kind.
+pub fn i2c_error_kind(errno: Option<i32>, hal_kind: i2c::ErrorKind) -> i2c::ErrorKind {
+    match errno {
+        Some(EREMOTEIO) => i2c::ErrorKind::NoAcknowledge(i2c::NoAcknowledgeSource::Address),
+        _ => hal_kind,
+    }
+}
+
+impl std::fmt::Display for PiI2cError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.0.fmt(f)
+    }
+}
+
+impl std::error::Error for PiI2cError {}
+
+impl i2c::Error for PiI2cError {
+    fn kind(&self) -> i2c::ErrorKind {
+        i2c_error_kind(self.errno(), self.0.kind())
+    }
+}
+
+impl i2c::ErrorType for PiI2c {
+    type Error = PiI2cError;
+}
+
+impl i2c::I2c for PiI2c {
+    fn transaction(
+        &mut self,
+        address: u8,
+        operations: &mut [i2c::Operation<'_>],
+    ) -> Result<(), Self::Error> {
+        i2c::I2c::<i2c::SevenBitAddress>::transaction(&mut self.0, address, operations)
+            .map_err(PiI2cError)
+    }
+}
 
 /// A bus, pin or PWM channel could not be opened.
 #[derive(Debug, Error)]
@@ -294,8 +355,8 @@ impl SetDutyCycle for SysfsPwm {
     }
 }
 
-fn i2c(path: &str) -> Result<I2cdev, OpenError> {
-    I2cdev::new(path).map_err(|e| OpenError {
+fn i2c_bus(path: &str) -> Result<PiI2c, OpenError> {
+    I2cdev::new(path).map(PiI2c).map_err(|e| OpenError {
         what: "I2C bus".into(),
         path: path.into(),
         message: e.to_string(),
@@ -361,9 +422,9 @@ pub fn open(config: &DeviceConfig) -> Result<PiDevices, OpenError> {
     })?;
     let p = &config.pump;
     let buses = Buses {
-        pressure_i2c: i2c(bus)?,
-        imu_i2c: i2c(bus)?,
-        adc_i2c: i2c(bus)?,
+        pressure_i2c: i2c_bus(bus)?,
+        imu_i2c: i2c_bus(bus)?,
+        adc_i2c: i2c_bus(bus)?,
         mass_pwm: pwm,
         pump_enable: line(
             &mut chip,
@@ -394,6 +455,23 @@ pub fn open(config: &DeviceConfig) -> Result<PiDevices, OpenError> {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn the_pis_eremoteio_is_a_missing_device_and_other_errnos_keep_their_kind() {
+        use crate::bus::BusError;
+        use linux_embedded_hal::i2cdev::linux::LinuxI2CError;
+        let error = |errno| PiI2cError(LinuxI2CError::Errno(errno).into());
+        assert_eq!(BusError::from_hal(error(EREMOTEIO)), BusError::NotFound);
+        // ENXIO, linux-embedded-hal's own "no acknowledge", stays one.
+        assert_eq!(BusError::from_hal(error(6)), BusError::NotFound);
+        // EIO stays a bus error: the device may be there.
+        assert_eq!(
+            BusError::from_hal(error(5)),
+            BusError::Other(i2c::ErrorKind::Bus)
+        );
+        let io = PiI2cError(LinuxI2CError::Io(std::io::Error::from_raw_os_error(EREMOTEIO)).into());
+        assert_eq!(BusError::from_hal(io), BusError::NotFound);
+    }
+
     use super::*;
 
     #[test]

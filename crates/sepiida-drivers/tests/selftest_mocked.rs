@@ -51,10 +51,10 @@ fn ms5837_init(p: &Prom) -> Vec<T> {
 
 fn ms5837_measure(d1: u32) -> Vec<T> {
     vec![
-        T::write(0x76, vec![0x4A]),
+        T::write(0x76, vec![0x48]),
         T::write(0x76, vec![0x00]),
         T::read(0x76, d1.to_be_bytes()[1..].to_vec()),
-        T::write(0x76, vec![0x5A]),
+        T::write(0x76, vec![0x58]),
         T::write(0x76, vec![0x00]),
         T::read(0x76, D2.to_be_bytes()[1..].to_vec()),
     ]
@@ -223,7 +223,7 @@ fn healthy_vehicle_arms_and_flies_a_cycle() {
     // One 50 Hz cycle of the flight software on the drivers, idle on deck.
     let step = Script {
         // Pressure starts its first non-blocking conversion (D1); the self-test's sample serves.
-        pressure: vec![T::write(0x76, vec![0x4A])],
+        pressure: vec![T::write(0x76, vec![0x48])],
         imu: vec![imu_level()],
         adc: vec![
             // Battery: scan starts AIN0.

@@ -84,6 +84,13 @@ pub enum AbortReason {
     },
     /// The operator commanded it.
     Commanded,
+    /// The process started unable to arm: its start-up self-test found devices missing or
+    /// faulty, or a pressure that is not the surface's (a restart at depth). It comes up
+    /// recovering instead of refusing to run, with whatever devices still work.
+    StartRecovery {
+        /// What the self-test refused, device by device.
+        why: String,
+    },
 }
 
 impl AbortReason {
@@ -102,6 +109,7 @@ impl AbortReason {
             AbortReason::LowBattery { .. } => "LOW_BATTERY",
             AbortReason::PitchEnvelope { .. } => "PITCH_ENVELOPE",
             AbortReason::Commanded => "COMMANDED",
+            AbortReason::StartRecovery { .. } => "START_RECOVERY",
         }
     }
 }
@@ -147,6 +155,9 @@ impl std::fmt::Display for AbortReason {
                 write!(f, "pitch outside the envelope: {pitch_deg:.1}°")
             }
             AbortReason::Commanded => write!(f, "abort commanded"),
+            AbortReason::StartRecovery { why } => {
+                write!(f, "started unable to arm, recovering to the surface: {why}")
+            }
         }
     }
 }
@@ -338,6 +349,11 @@ impl AbortSupervisor {
     /// Latch a commanded abort (operator, ground station).
     pub fn command(&mut self) -> Option<AbortReason> {
         self.latch(AbortReason::Commanded)
+    }
+
+    /// Latch the abort of a start that may not arm ([`AbortReason::StartRecovery`]).
+    pub fn start_recovery(&mut self, why: String) -> Option<AbortReason> {
+        self.latch(AbortReason::StartRecovery { why })
     }
 
     fn latch(&mut self, reason: AbortReason) -> Option<AbortReason> {

@@ -251,6 +251,17 @@ impl FlightSoftware {
         }
     }
 
+    /// Come up recovering: the host's start-up self-test refused arming (devices missing or
+    /// faulty, or a restart at depth), so instead of not running at all the flight software
+    /// runs the recovery (bladder full, mass full aft) from its first step, with whatever
+    /// devices still answer, until it is surfaced. Mission start and upload are refused from
+    /// then on, as after any abort; the abort event carries `why`.
+    pub fn start_recovery(&mut self, why: String) {
+        if let Some(r) = self.supervisor.start_recovery(why) {
+            self.enter_abort(r);
+        }
+    }
+
     /// A heartbeat from the ground station arrived.
     pub fn link_heartbeat(&mut self) {
         self.last_heartbeat_s = Some(self.last_step_s.unwrap_or(0.0));
@@ -263,7 +274,9 @@ impl FlightSoftware {
 
     fn enter_abort(&mut self, reason: AbortReason) {
         self.pending.push(Event::Abort(reason.clone()));
-        self.abort_started_s = Some(self.last_step_s.unwrap_or(0.0));
+        // Before the first step the host's clock is not known yet (on the vehicle it counts
+        // from boot): the recovery's start is then that step's time.
+        self.abort_started_s = self.last_step_s;
         self.mode = Mode::Abort(reason);
     }
 
@@ -299,6 +312,9 @@ impl FlightSoftware {
             None => period,
         };
         self.last_step_s = Some(t);
+        if matches!(self.mode, Mode::Abort(_)) && self.abort_started_s.is_none() {
+            self.abort_started_s = Some(t);
+        }
         if self.last_heartbeat_s.is_none() && self.mode == Mode::Mission {
             // The link timeout runs from the mission start if no heartbeat ever came.
             self.last_heartbeat_s = Some(self.mission_start_s);

@@ -77,6 +77,8 @@ pub struct LoopReport {
     pub first_log_error: Option<String>,
     pub params_changes: u64,
     pub wall: Duration,
+    /// LOOP_HZ at the end (a parameter: the link may have changed it in flight).
+    pub loop_hz: f64,
     pub last: Option<CycleRecord>,
     pub peers_at_end: usize,
     pub peers_evicted: u64,
@@ -295,6 +297,7 @@ pub fn run<P: Plant>(plant: &mut P, w: Wiring<'_>) -> LoopReport {
     }
     r.datagrams_handled += budget.datagrams as u64;
     r.wall = start.elapsed();
+    r.loop_hz = plant.flight_software().params().values().loop_hz;
     r.peers_at_end = side.peers.active(Instant::now());
     r.peers_evicted = side.peers.evicted;
     r

@@ -80,9 +80,13 @@ use plant::{HardwarePlant, Plant, SimPlant};
 pub const EXIT_STATUS_HELP: &str = "\
 Exit status:
   0  the flight ran to --duration, or was stopped by SIGINT/SIGTERM
-  1  the run failed: the socket, the flight log or the simulation
-  2  an input file or argument is invalid, a bus or pin the device file names cannot be
-     opened, or the start-up self-test refused arming (the report says which device)";
+  1  the run failed: the socket, the flight log, the simulation, or (--hardware) a bus or
+     pin the device file names cannot be opened (a retry may find it: udev, a driver still
+     loading)
+  2  an input file or argument is invalid (a restart cannot fix it)
+A start-up self-test that refuses arming (a device missing or faulty, or a pressure that is
+not the surface's: a restart at depth) does not exit: the vehicle comes up recovering
+(bladder full, mass aft) with whatever devices work, and says so over the link.";
 
 /// Start depth of the simulated vehicle (m): below the surface, so it can be flown at once.
 const DEFAULT_DEPTH_M: f64 = 3.0;
@@ -134,6 +138,14 @@ pub struct FlyArgs {
 pub fn run(a: FlyArgs) -> Result<ExitCode, Failure> {
     // Every input is checked before the socket is bound or a log is created.
     let (vehicle, vehicle_origin) = load_vehicle(a.vehicle.as_deref())?;
+    if a.hardware.is_some() {
+        // (clap's `requires = "sim"` does not see a flag that is absent as false.)
+        for (given, name) in [(a.depth.is_some(), "--depth"), (a.seed.is_some(), "--seed")] {
+            if given {
+                return Err(anyhow!("{name} is for --sim only, not --hardware")).bad_input();
+            }
+        }
+    }
     let duration = match a.duration {
         None => None,
         Some(s) if s.is_finite() && s > 0.0 => Some(Duration::from_secs_f64(s)),
@@ -181,8 +193,15 @@ pub fn run(a: FlyArgs) -> Result<ExitCode, Failure> {
             &mut sepiida_drivers::linux::Delay,
         )?;
         print!("{}", pf.text);
-        if let Some(refusal) = pf.refusal() {
-            return Err(refusal).bad_input();
+        // Refusing to run is not safe: the process may be a restart at depth (the pressure
+        // check then fails by design), and nothing else would bring the vehicle up.
+        let recovery = pf.refusal();
+        if let Some(why) = &recovery {
+            eprintln!(
+                "warning: self-test refused arming ({why}): starting in recovery mode \
+                 (bladder full, mass aft, until surfaced; missions refused)"
+            );
+            extra.insert("start".into(), "recovery".into());
         }
         let net = net::Net::bind(a.listen).run_failed()?;
         announce_listening(net.local)?;
@@ -190,7 +209,10 @@ pub fn run(a: FlyArgs) -> Result<ExitCode, Failure> {
         extra.insert("device_file".into(), device_file.display().to_string());
         let log_path = dir.log_path(dir.next_log_number().run_failed()?);
         let meta = flight_log::meta(&vehicle.name, extra);
-        let fsw = FlightSoftware::new(vehicle.clone(), params.clone());
+        let mut fsw = FlightSoftware::new(vehicle.clone(), params.clone());
+        if let Some(why) = recovery {
+            fsw.start_recovery(why);
+        }
         let plant = HardwarePlant::new(fsw, pf.hardware, &log_path, &meta).run_failed()?;
         let what = format!(
             "hardware ({}, vehicle {})",
@@ -302,7 +324,7 @@ fn fly<P: Plant>(
     let storage = Storage::start(dir).run_failed()?;
     signal::install();
 
-    let loop_hz = plant.flight_software().params().values().loop_hz;
+    let loop_hz_start = plant.flight_software().params().values().loop_hz;
     let report = control::run(
         &mut plant,
         control::Wiring {
@@ -325,7 +347,7 @@ fn fly<P: Plant>(
     let text = summary::text(&summary::Inputs {
         plant: what,
         listen: net.local,
-        loop_hz,
+        loop_hz_start,
         report: &report,
         link: link.stats(),
         receive: net.counters.snapshot(),

@@ -34,7 +34,10 @@ struct Ground {
 
 impl Ground {
     fn new(vehicle: SocketAddr) -> Self {
-        let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
+        Self::on(UdpSocket::bind("127.0.0.1:0").unwrap(), vehicle)
+    }
+
+    fn on(sock: UdpSocket, vehicle: SocketAddr) -> Self {
         // Non-blocking with a short sleep: a socket read timeout is rounded up to the
         // kernel's tick (4–10 ms), which would cap a download at one chunk per tick.
         sock.set_nonblocking(true).unwrap();
@@ -82,11 +85,25 @@ type Flown = (LoopReport, StorageReport, PathBuf);
 
 /// `sepiida fly --sim` without the process: the same pieces, on a thread.
 fn fly_for(root: PathBuf, duration: Duration) -> (SocketAddr, std::thread::JoinHandle<Flown>) {
+    // Nobody listens at the configured GCS: answers reach the ground station as a peer.
+    fly_with(root, duration, 3.0, "127.0.0.1:9".parse().unwrap(), |_| {})
+}
+
+/// [`fly_for`] from `depth_m`, with `gcs` as the configured ground station, and `setup`
+/// applied to the flight software before the first cycle.
+fn fly_with(
+    root: PathBuf,
+    duration: Duration,
+    depth_m: f64,
+    gcs: SocketAddr,
+    setup: impl FnOnce(&mut sepiida_fsw::FlightSoftware) + Send + 'static,
+) -> (SocketAddr, std::thread::JoinHandle<Flown>) {
     let (tx, rx) = mpsc::channel();
     let h = std::thread::spawn(move || {
         let dir = DataDir::open(&root).unwrap();
         let vehicle = Vehicle::from_toml_str(PAPER_VEHICLE_TOML).unwrap();
-        let sitl = Sitl::new(SitlConfig::idle(vehicle, Registry::default(), 3.0));
+        let mut sitl = Sitl::new(SitlConfig::idle(vehicle, Registry::default(), depth_m));
+        setup(sitl.flight_software());
         let meta = crate::flight_log::meta("Sepiida", Default::default());
         let log_path = dir.log_path(dir.next_log_number().unwrap());
         let mut plant = SimPlant::new(sitl, &log_path, &meta).unwrap();
@@ -101,8 +118,7 @@ fn fly_for(root: PathBuf, duration: Duration) -> (SocketAddr, std::thread::JoinH
                 link: &mut link,
                 files: &mut files,
                 net: &mut net,
-                // Nobody listens there: answers reach the ground station as a peer.
-                peers: Peers::new("127.0.0.1:9".parse().unwrap()),
+                peers: Peers::new(gcs),
                 storage: &storage,
                 duration: Some(duration),
             },
@@ -193,5 +209,99 @@ fn a_set_is_saved_and_the_growing_log_is_listed_and_downloaded_whole_chunks_only
     assert_eq!(whole.topic("cycle").count() as u64, report.cycles);
     // The live download is a prefix of the finished log.
     assert_eq!(&std::fs::read(&log).unwrap()[..bytes.len()], &bytes[..]);
+    let _ = std::fs::remove_dir_all(&root);
+}
+
+/// A restart at depth whose self-test refused arming comes up recovering (what `run` does
+/// with a refusal, here on the simulated vehicle at 30 m): the configured ground station is
+/// told why at once, the heartbeat says EMERGENCY in ABORT, a mission start is refused, and
+/// the recovery commands (bladder full, mass full aft) are in force from the first cycle.
+#[test]
+fn a_restart_at_depth_comes_up_recovering_and_says_so_over_the_link() {
+    let root = std::env::temp_dir().join(format!("sepiida-fly-recover-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&root);
+    let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
+    let gcs = sock.local_addr().unwrap();
+    let why = "pressure: MS5837-30BA: 4010.0 hPa is not a surface pressure".to_string();
+    let (vehicle, flying) = fly_with(root.clone(), Duration::from_secs(3), 30.0, gcs, {
+        let why = why.clone();
+        move |fsw| fsw.start_recovery(why)
+    });
+    let mut g = Ground::on(sock, vehicle);
+    let target = g.link.target();
+    let refused = g.run(&mut sepiida_link::Command::start_mission(
+        target,
+        Retry::default(),
+    ));
+    assert!(refused.is_err(), "a mission start is refused: {refused:?}");
+    let view = g.link.view();
+    assert_eq!(view.mode, Some(sepiida_link::GliderMode::Abort));
+    assert_eq!(
+        view.system_status,
+        Some(sepiida_link::mavlink::dialects::common::MavState::MAV_STATE_EMERGENCY)
+    );
+    let texts: Vec<&str> = view.texts.iter().map(|t| t.text.as_str()).collect();
+    let told = texts
+        .iter()
+        .filter(|t| t.starts_with("ABORT START_RECOVERY: ") && t.contains("4010.0 hPa"))
+        .count();
+    assert_eq!(told, 1, "the reason, once: {texts:?}");
+
+    let (report, _, log) = flying.join().unwrap();
+    let whole = read_log(&std::fs::read(&log).unwrap()).unwrap();
+    let records: Vec<_> = whole.topic("cycle").map(|m| m.value.clone()).collect();
+    assert_eq!(records.len() as u64, report.cycles);
+    let capacity = Vehicle::from_toml_str(PAPER_VEHICLE_TOML)
+        .unwrap()
+        .bladder
+        .capacity_m3;
+    for r in &records {
+        assert_eq!(r["mode"], "ABORT", "{r}");
+        assert_eq!(
+            r["mass_command_m"], 0.0,
+            "mass full aft from the first cycle: {r}"
+        );
+        assert_eq!(r["bladder_command_m3"], capacity, "bladder full: {r}");
+    }
+    let aborts = whole
+        .topic("event")
+        .filter(|m| m.value["kind"] == "Abort")
+        .count();
+    assert_eq!(aborts, 1, "logged once");
+    let _ = std::fs::remove_dir_all(&root);
+}
+
+/// The summary's loop rate is the one flown at the end: LOOP_HZ set to 10 over the link
+/// mid-flight is what the report and its summary line say, with the start's 50 Hz beside it.
+#[test]
+fn a_loop_rate_set_in_flight_is_the_one_the_summary_reports() {
+    let root = std::env::temp_dir().join(format!("sepiida-fly-hz-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&root);
+    let (vehicle, flying) = fly_for(root.clone(), Duration::from_secs(3));
+    let mut g = Ground::new(vehicle);
+    let target = g.link.target();
+    assert_eq!(
+        g.run(&mut ParamSet::new(
+            target,
+            "LOOP_HZ",
+            10.0,
+            Retry::default()
+        )),
+        Ok(10.0)
+    );
+    let (report, _, log) = flying.join().unwrap();
+    assert_eq!(report.loop_hz, 10.0);
+    assert_eq!(
+        super::summary::loop_rate(Registry::default().values().loop_hz, report.loop_hz),
+        "10 Hz (LOOP_HZ changed in flight; 50 Hz at the start)"
+    );
+    // And the log agrees: the last cycles are 0.1 s apart.
+    let whole = read_log(&std::fs::read(&log).unwrap()).unwrap();
+    let t: Vec<f64> = whole
+        .topic("cycle")
+        .map(|m| m.value["t_s"].as_f64().unwrap())
+        .collect();
+    let last_step = t[t.len() - 1] - t[t.len() - 2];
+    assert!((last_step - 0.1).abs() < 1e-9, "{last_step}");
     let _ = std::fs::remove_dir_all(&root);
 }

@@ -6,7 +6,6 @@
 //! buses, so the tests below run it on scripted embedded-hal-mock buses exactly as the
 //! binary runs it on `/dev/i2c-1` and the GPIO character device.
 
-use std::fmt::Write as _;
 use std::path::Path;
 
 use anyhow::anyhow;
@@ -68,20 +67,22 @@ pub struct Preflight<H> {
 }
 
 impl<H> Preflight<H> {
-    /// Why arming is refused, or None when the vehicle may arm.
-    pub fn refusal(&self) -> Option<anyhow::Error> {
+    /// Why arming is refused, device by device (`pressure: …; leak: probe wet`), or None
+    /// when the vehicle may arm.
+    pub fn refusal(&self) -> Option<String> {
         if self.report.arming_allowed() {
             return None;
         }
-        let mut why = String::new();
-        for device in self.report.faulty_devices() {
-            let detail = self.report.worst(device).map_or("", |c| c.detail.as_str());
-            let _ = write!(why, "; {device}: {detail}");
-        }
-        Some(anyhow!(
-            "self-test refused arming, the flight loop was not started: missing or faulty {}{why}",
-            self.report.faulty_devices().join(", ")
-        ))
+        let why: Vec<String> = self
+            .report
+            .faulty_devices()
+            .into_iter()
+            .map(|device| {
+                let detail = self.report.worst(device).map_or("", |c| c.detail.as_str());
+                format!("{device}: {detail}")
+            })
+            .collect();
+        Some(why.join("; "))
     }
 }
 
@@ -90,7 +91,7 @@ pub type Checked<I2C, PWM, OUT, IN, C> = Preflight<Hardware<I2C, PWM, OUT, IN, C
 
 /// Load the device file, check it against the vehicle, open the hardware with `open` and
 /// self-test it. A bad device file or an eq. 29 mismatch is refused before anything is
-/// opened; `open`'s error is returned as it is (it names the bus or path).
+/// opened; `open`'s error is returned as it is (it names the bus or path), as a run failure.
 pub fn preflight<I2C, PWM, OUT, IN, C>(
     device_file: &Path,
     vehicle: &Vehicle,
@@ -107,7 +108,9 @@ where
 {
     let cfg = load_device_file(device_file)?;
     check_eq29(vehicle, vehicle_origin, &cfg).bad_input()?;
-    let mut hardware = open(&cfg).bad_input()?;
+    // A bus that cannot be opened is not the files' fault and may be there on the next try
+    // (udev, a driver still loading): a run failure, which the service restarts.
+    let mut hardware = open(&cfg).run_failed()?;
     let report = selftest(&mut hardware, delay);
     let text = format!("self-test ({}):\n{report}\n", device_file.display());
     Ok(Preflight {
@@ -236,12 +239,14 @@ mod tests {
         ] {
             assert!(t.contains(line), "`{line}` missing from:\n{t}");
         }
-        let refusal = format!("{:#}", pf.refusal().expect("arming refused"));
-        assert!(
-            refusal.contains("missing or faulty pressure, imu, battery, mass, leak"),
-            "{refusal}"
-        );
-        assert!(refusal.contains("leak: probe wet"), "{refusal}");
+        let refusal = pf.refusal().expect("arming refused");
+        assert!(refusal.starts_with("pressure: "), "{refusal}");
+        for device in ["; imu: ", "; battery: ", "; mass: ", "; leak: probe wet"] {
+            assert!(
+                refusal.contains(device),
+                "`{device}` missing from {refusal}"
+            );
+        }
     }
 
     #[test]
@@ -279,7 +284,7 @@ mod tests {
         let path = dir.join("bad.toml");
         let text = std::fs::read_to_string(device_file())
             .unwrap()
-            .replace("osr = 8192", "osr = 1000");
+            .replace("osr = 4096", "osr = 1000");
         std::fs::write(&path, text).unwrap();
         let vehicle = Vehicle::from_toml_str(PAPER_VEHICLE_TOML).unwrap();
         let e = preflight::<I2cMock, Pwm, Pin, Pin, Zero>(

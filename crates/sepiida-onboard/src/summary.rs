@@ -17,7 +17,8 @@ pub struct Inputs<'a> {
     /// What flew: "sim (…)" or "hardware (…)".
     pub plant: &'a str,
     pub listen: std::net::SocketAddr,
-    pub loop_hz: f64,
+    /// LOOP_HZ at the start (the report has the one at the end).
+    pub loop_hz_start: f64,
     pub report: &'a LoopReport,
     pub link: LinkStats,
     pub receive: ReceiveStats,
@@ -27,6 +28,15 @@ pub struct Inputs<'a> {
     pub log_path: &'a Path,
     pub storage: &'a StorageReport,
     pub actuators: &'a [String],
+}
+
+/// The loop rate at the end, and the one at the start when LOOP_HZ was changed in flight.
+pub fn loop_rate(start_hz: f64, end_hz: f64) -> String {
+    if start_hz == end_hz {
+        format!("{end_hz} Hz")
+    } else {
+        format!("{end_hz} Hz (LOOP_HZ changed in flight; {start_hz} Hz at the start)")
+    }
 }
 
 fn ms(d: Duration) -> String {
@@ -52,7 +62,14 @@ pub fn text(i: &Inputs<'_>) -> String {
     );
     line("wall time", format!("{:.2} s", r.wall.as_secs_f64()));
     line("cycles", format!("{}", r.cycles));
-    line("loop rate", format!("{} Hz, {}", i.loop_hz, r.scheduling));
+    line(
+        "loop rate",
+        format!(
+            "{}, {}",
+            loop_rate(i.loop_hz_start, r.loop_hz),
+            r.scheduling
+        ),
+    );
     line("host overruns", format!("{}", r.host_overruns));
     line("skipped deadlines", format!("{}", r.skipped_deadlines));
     line(

@@ -1,8 +1,8 @@
 //! `sepiida-onboard --hardware` (= `sepiida fly --hardware`) on a machine that is not the
-//! vehicle: every way it can refuse to start is a clean exit with status 2 and a message
-//! naming what is wrong, before a socket is bound or a log created. (The self-test on
-//! mocked buses is a unit test of the onboard library, `preflight`, since it needs the
-//! drivers' generic buses.)
+//! vehicle: every way it can refuse to start is a clean exit with a message naming what is
+//! wrong (status 2 for a bad file or argument, 1 for a bus that cannot be opened), before
+//! a socket is bound or a log created. (The self-test on mocked buses is a unit test of the
+//! onboard library, `preflight`, since it needs the drivers' generic buses.)
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -62,7 +62,9 @@ fn without_the_pi_buses_fly_hardware_fails_cleanly_naming_the_missing_path() {
     let device = repo("hardware/sepiida-pi2.toml");
     let o = fly(&dir, &["--hardware", device.to_str().unwrap()]);
     let (stdout, stderr) = text(&o);
-    assert_eq!(o.status.code(), Some(2), "{stdout}{stderr}");
+    // Exit 1, not 2: the service's RestartPreventExitStatus=2 would leave it down, and a
+    // bus that is missing at one start (udev, a driver loading) may be there at the next.
+    assert_eq!(o.status.code(), Some(1), "{stdout}{stderr}");
     assert!(
         stderr.starts_with("error: cannot open the hardware named in device file"),
         "{stderr}"

@@ -1,9 +1,10 @@
 //! `sepiida-sim`'s integration tests, one test binary: the paper's open-loop experiments,
 //! physics checks, scenario files, the flight software flown in lockstep SITL, and every
-//! injectable fault on every mission.
+//! injectable fault on every mission, and a restart at depth.
 
 mod fault_table;
 mod paper_scenarios;
 mod physics;
+mod restart_at_depth;
 mod scenario_file;
 mod sitl;
