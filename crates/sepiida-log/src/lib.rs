@@ -35,27 +35,30 @@
 //! - **JSON messages, `jsonschema` schemas.** Foxglove plots any numeric field of a JSON
 //!   message by path (`/estimate.depth_m`), `mcap cat --json` prints them, and the records are
 //!   the flight software's own `serde` types, so nothing has to be kept in step with an IDL.
-//!   Each channel gets the permissive schema `{"type":"object"}` unless the caller passes a
-//!   real one. Records must serialize to JSON objects.
-//! - **Uncompressed chunks, closed every second of log time.** The MCAP writer's summary (the
-//!   index) is written only by `finish()`, and a chunk only becomes readable when it is
-//!   closed. The writer is set to assemble each chunk in memory and write it whole when it
-//!   closes (the `disable_seeking` option), and [`FlightLogWriter::write`] closes it and
-//!   flushes the file whenever a record's log time is [`WriterOptions::flush_interval_ns`]
-//!   (default 1 s) past the last flush. So a killed process leaves a file of whole chunks,
-//!   plus at most one torn one, and everything older than the last second is in whole chunks.
-//!   Chunks rather than bare messages (`use_chunks(false)`, which would make each message
-//!   readable at once): only chunked files get chunk and message indexes in the summary, which
-//!   is what lets Foxglove seek in a long log, and a chunk reaches the file in one `write`
-//!   where bare messages would each cost several small ones.
-//! - **Flush, not fsync.** A flush hands the bytes to the operating system, which keeps them
-//!   when the process is killed. A power cut loses what the OS had not yet written to the
-//!   card; [`FlightLogWriter::sync`] (for a log opened with
-//!   [`FlightLogWriter::create_file`]) asks for that, and the host process decides how often,
-//!   because an fsync on an SD card costs milliseconds. `finish()` on such a file syncs it.
-//! - **Log time, not wall time.** The flush schedule follows the records' log time, so a
-//!   lockstep simulation running 100× real time flushes once per simulated second and the
-//!   guarantee reads the same: records older than (newest − 1 s) are in the file.
+//!   [`FlightLogWriter::channel_for`] gives a channel the JSON Schema that `schemars` derives
+//!   from the record type (fields, types, and the units written in the field docs);
+//!   [`FlightLogWriter::channel`] gives the permissive `{"type":"object"}`. Records must
+//!   serialize to JSON objects.
+//! - **Chunks closed every half second of log time, written whole.** The MCAP writer's
+//!   summary (the index) is written only by `finish()`, and a chunk only becomes readable when
+//!   it is closed. The writer assembles each chunk in memory and writes it whole when it closes
+//!   (the `disable_seeking` option), and [`FlightLogWriter::write`] closes it and flushes the
+//!   file whenever a record's log time is [`WriterOptions::flush_interval_ns`] (default 0.5 s)
+//!   past the last flush. So a killed process leaves a file of whole chunks, plus at most one
+//!   torn one. Chunks rather than bare messages: only chunked files get chunk and message
+//!   indexes in the summary, which is what lets Foxglove seek in a long log.
+//! - **Uncompressed by default.** The `mcap` crate's codecs are C libraries behind features
+//!   ([`Compression`]).
+//! - **Flush on the loop, fdatasync in the background.** A flush hands the bytes to the
+//!   operating system, which keeps them when the process is killed. For a log opened with
+//!   [`FlightLogWriter::create_file`], a background thread then puts closed chunks on the disk
+//!   at most once per [`WriterOptions::sync_interval`] (default 0.25 s), so a power cut loses
+//!   a bounded amount and the writer's thread never waits for the card.
+//! - **Log time on the wall clock, the flush schedule on log time.** The times given to
+//!   `write` are the host's (monotonic, from boot on the vehicle); the writer adds one offset
+//!   read at creation ([`TimeBase`]) and records it in a `sepiida.clock` metadata record
+//!   ([`LogClock`]). The flush schedule follows log time, so a lockstep simulation running 100×
+//!   real time flushes once per simulated half second and the guarantee reads the same.
 //! - **Sequence numbers.** Each channel counts its messages from 0, so a reader can tell a
 //!   gap from a quiet channel.
 //! - **A `sepiida.log` metadata record** first in the file: vehicle, software version, start
@@ -82,10 +85,10 @@
 //! ```
 //!
 //! A killed log lacks its summary and footer. Readers that start from the summary (`mcap info`,
-//! the Python `mcap` library's `get_summary`, indexed loaders) fail on it, while streaming
-//! readers read every whole chunk: the Python library's `StreamReader` read 5 907 of the 6 008
-//! messages of a demo log killed at 59.98 s, up to 59.0 s. `mcap recover killed.mcap -o
-//! repaired.mcap` writes a complete, indexed copy for such tools; `read_log` needs no repair.
+//! the Python `mcap` library's default `make_reader`, indexed loaders) fail on it, while
+//! streaming readers read every whole chunk. [`recover`] (`sepiida log recover FILE -o OUT`)
+//! rewrites it into a finished, indexed file that those readers open; `read_log` needs no
+//! repair.
 //! `cargo run -p sepiida-log --example write_log -- demo.mcap [--kill]` writes a 60 s demo log
 //! (finished, or abandoned the way a killed process leaves it) to try the tools on.
 #![warn(missing_docs)]

@@ -1,6 +1,7 @@
 //! Integration tests of `sepiida-drivers`, one binary (`tests/sepiida_drivers/`), one module
-//! per concern. (`selftest_mocked.rs` beside it predates this layout.)
+//! per concern.
 
 mod imu_startup;
 #[cfg(feature = "linux")]
 mod pwm_udev;
+mod selftest_mocked;

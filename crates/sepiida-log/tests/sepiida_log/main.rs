@@ -1,7 +1,10 @@
 //! Integration tests of `sepiida-log`, one binary (`tests/sepiida_log/`), one module per
-//! concern. (The older files beside it predate this layout.)
+//! concern.
 
 mod clock;
+mod durability;
 mod recover;
+mod roundtrip;
 mod schema;
 mod sync;
+mod truncation;

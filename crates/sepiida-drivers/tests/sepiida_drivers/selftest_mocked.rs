@@ -16,7 +16,7 @@ use sepiida_model::{PAPER_VEHICLE_TOML, Vehicle};
 use std::cell::Cell;
 use std::rc::Rc;
 
-const DEVICE_FILE: &str = include_str!("../../../hardware/sepiida-pi2.toml");
+const DEVICE_FILE: &str = include_str!("../../../../hardware/sepiida-pi2.toml");
 const NACK: ErrorKind = ErrorKind::NoAcknowledge(NoAcknowledgeSource::Address);
 
 #[derive(Clone)]
