@@ -39,18 +39,37 @@ const EREMOTEIO: i32 = 121;
 /// `/dev/i2c-*` with the Pi's "no device" error named as one. linux-embedded-hal 0.5 reads
 /// only ENXIO as a missing acknowledge, and the BCM2835 controller reports it as EREMOTEIO,
 /// which would otherwise reach the self-test as a generic bus error instead of "missing".
-pub struct PiI2c(I2cdev);
+///
+/// A bus that could not be opened is kept as its error: every transfer fails, so the
+/// self-test names its devices as faulty and the vehicle can still start (in recovery, with
+/// the GPIO and PWM devices) instead of not at all.
+pub struct PiI2c(Result<I2cdev, String>);
 
-/// An I2C error of [`PiI2c`]: linux-embedded-hal's, classified again.
+impl PiI2c {
+    /// Why the bus could not be opened, if it could not.
+    pub fn not_open(&self) -> Option<&str> {
+        self.0.as_ref().err().map(String::as_str)
+    }
+}
+
+/// An I2C error of [`PiI2c`]: linux-embedded-hal's, classified again, or the bus is not open.
 #[derive(Debug)]
-pub struct PiI2cError(linux_embedded_hal::I2CError);
+pub enum PiI2cError {
+    /// A transfer failed.
+    Transfer(linux_embedded_hal::I2CError),
+    /// The bus could not be opened (the reason).
+    NotOpen(String),
+}
 
 impl PiI2cError {
     fn errno(&self) -> Option<i32> {
         use linux_embedded_hal::i2cdev::linux::LinuxI2CError;
-        match self.0.inner() {
-            LinuxI2CError::Errno(e) => Some(*e),
-            LinuxI2CError::Io(e) => e.raw_os_error(),
+        match self {
+            PiI2cError::Transfer(e) => match e.inner() {
+                LinuxI2CError::Errno(e) => Some(*e),
+                LinuxI2CError::Io(e) => e.raw_os_error(),
+            },
+            PiI2cError::NotOpen(_) => None,
         }
     }
 }
@@ -65,7 +84,10 @@ pub fn i2c_error_kind(errno: Option<i32>, hal_kind: i2c::ErrorKind) -> i2c::Erro
 
 impl std::fmt::Display for PiI2cError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        self.0.fmt(f)
+        match self {
+            PiI2cError::Transfer(e) => e.fmt(f),
+            PiI2cError::NotOpen(why) => write!(f, "the I2C bus is not open: {why}"),
+        }
     }
 }
 
@@ -73,7 +95,10 @@ impl std::error::Error for PiI2cError {}
 
 impl i2c::Error for PiI2cError {
     fn kind(&self) -> i2c::ErrorKind {
-        i2c_error_kind(self.errno(), self.0.kind())
+        match self {
+            PiI2cError::Transfer(e) => i2c_error_kind(self.errno(), e.kind()),
+            PiI2cError::NotOpen(_) => i2c::ErrorKind::Bus,
+        }
     }
 }
 
@@ -87,8 +112,11 @@ impl i2c::I2c for PiI2c {
         address: u8,
         operations: &mut [i2c::Operation<'_>],
     ) -> Result<(), Self::Error> {
-        i2c::I2c::<i2c::SevenBitAddress>::transaction(&mut self.0, address, operations)
-            .map_err(PiI2cError)
+        match &mut self.0 {
+            Ok(bus) => i2c::I2c::<i2c::SevenBitAddress>::transaction(bus, address, operations)
+                .map_err(PiI2cError::Transfer),
+            Err(why) => Err(PiI2cError::NotOpen(why.clone())),
+        }
     }
 }
 
@@ -355,14 +383,18 @@ impl SetDutyCycle for SysfsPwm {
     }
 }
 
-fn i2c_bus(path: &str) -> Result<PiI2c, OpenError> {
-    I2cdev::new(path).map(PiI2c).map_err(|e| OpenError {
+/// The bus, or what kept it from opening (kept in the handle: see [`PiI2c`]).
+fn i2c_bus(path: &str) -> PiI2c {
+    PiI2c(I2cdev::new(path).map_err(|e| {
+        OpenError {
         what: "I2C bus".into(),
         path: path.into(),
         message: e.to_string(),
         hint: "; enable it with dtparam=i2c_arm=on in /boot/config.txt and add the user to group i2c",
         transient: false,
-    })
+        }
+        .to_string()
+    }))
 }
 
 fn line(
@@ -393,8 +425,11 @@ fn line(
 }
 
 /// Open every bus, pin and PWM channel the device file names. Fails only when the OS cannot
-/// give one (path missing, permission, line busy); devices that are absent or faulty on an
-/// open bus are for [`selftest`](crate::selftest) to find and name.
+/// give the GPIO chip, a line or the PWM (path missing, permission, line busy): without them
+/// nothing can move. An I2C bus that cannot be opened is not a failure here (its devices
+/// fail every transfer, [`PiI2c::not_open`] says why), so that a vehicle that lost its
+/// sensors can still start and run its pump and mass; devices that are absent or faulty on
+/// an open bus are for [`selftest`](crate::selftest) to find and name.
 pub fn open(config: &DeviceConfig) -> Result<PiDevices, OpenError> {
     let bus = config.i2c_bus.as_str();
     let gpio_path = config.gpio_chip.as_str();
@@ -422,9 +457,9 @@ pub fn open(config: &DeviceConfig) -> Result<PiDevices, OpenError> {
     })?;
     let p = &config.pump;
     let buses = Buses {
-        pressure_i2c: i2c_bus(bus)?,
-        imu_i2c: i2c_bus(bus)?,
-        adc_i2c: i2c_bus(bus)?,
+        pressure_i2c: i2c_bus(bus),
+        imu_i2c: i2c_bus(bus),
+        adc_i2c: i2c_bus(bus),
         mass_pwm: pwm,
         pump_enable: line(
             &mut chip,
@@ -459,7 +494,7 @@ mod tests {
     fn the_pis_eremoteio_is_a_missing_device_and_other_errnos_keep_their_kind() {
         use crate::bus::BusError;
         use linux_embedded_hal::i2cdev::linux::LinuxI2CError;
-        let error = |errno| PiI2cError(LinuxI2CError::Errno(errno).into());
+        let error = |errno| PiI2cError::Transfer(LinuxI2CError::Errno(errno).into());
         assert_eq!(BusError::from_hal(error(EREMOTEIO)), BusError::NotFound);
         // ENXIO, linux-embedded-hal's own "no acknowledge", stays one.
         assert_eq!(BusError::from_hal(error(6)), BusError::NotFound);
@@ -468,8 +503,24 @@ mod tests {
             BusError::from_hal(error(5)),
             BusError::Other(i2c::ErrorKind::Bus)
         );
-        let io = PiI2cError(LinuxI2CError::Io(std::io::Error::from_raw_os_error(EREMOTEIO)).into());
+        let io = PiI2cError::Transfer(
+            LinuxI2CError::Io(std::io::Error::from_raw_os_error(EREMOTEIO)).into(),
+        );
         assert_eq!(BusError::from_hal(io), BusError::NotFound);
+    }
+
+    #[test]
+    fn a_bus_that_cannot_be_opened_fails_every_transfer_naming_why() {
+        use embedded_hal::i2c::I2c as _;
+        let mut bus = i2c_bus("/nonexistent/i2c-9");
+        let why = bus.not_open().expect("not open").to_string();
+        assert!(why.contains("/nonexistent/i2c-9"), "{why}");
+        let e = bus.write(0x76, &[0x1E]).unwrap_err();
+        assert!(e.to_string().contains("/nonexistent/i2c-9"), "{e}");
+        assert_eq!(
+            crate::bus::BusError::from_hal(e),
+            crate::bus::BusError::Other(i2c::ErrorKind::Bus)
+        );
     }
 
     use super::*;
