@@ -726,6 +726,13 @@ mod tests {
         assert!((c.mass.calibration.stroke_m - 0.1016).abs() < 1e-12);
         assert!((c.pump.calibration.capacity_m3 - 1e-3).abs() < 1e-12);
         assert_eq!(c.pressure.model, Model::Ba30);
+        // The 30BA's datasheet lists OSR up to 4096.
+        assert_eq!(c.pressure.osr, Osr::Osr4096);
+        // The driver promises to stay off the end stops: the soft limits are inside the
+        // stroke, not on its ends.
+        let (lo, hi) = c.mass.calibration.limits_m;
+        let stroke = c.mass.calibration.stroke_m;
+        assert!(lo >= 0.002 && hi <= stroke - 0.002, "{lo} {hi} of {stroke}");
     }
 
     fn with(key_line: &str, replacement: &str) -> String {
