@@ -80,9 +80,9 @@ use plant::{HardwarePlant, Plant, SimPlant};
 pub const EXIT_STATUS_HELP: &str = "\
 Exit status:
   0  the flight ran to --duration, or was stopped by SIGINT/SIGTERM
-  1  the run failed: the socket, the flight log, the simulation, or (--hardware) a bus or
-     pin the device file names cannot be opened (a retry may find it: udev, a driver still
-     loading)
+  1  the run failed: the socket, the flight log, the simulation, or (--hardware) the GPIO
+     chip, a GPIO line or the PWM the device file names cannot be opened (a retry may find
+     it: udev, a driver still loading); an I2C bus that cannot be opened is a self-test fault
   2  an input file or argument is invalid (a restart cannot fix it)
 A start-up self-test that refuses arming (a device missing or faulty, or a pressure that is
 not the surface's: a restart at depth) does not exit: the vehicle comes up recovering
