@@ -18,7 +18,7 @@ use sepiida_fsw::{CycleRecord, FlightSoftware};
 use sepiida_log::{ChannelId, FlightLogWriter, LogError, LogMeta, WriterOptions};
 use sepiida_sim::sitl::Sitl;
 
-use crate::flight_log::{FlightLog, write_events};
+use crate::flight_log::{EventRecord, FlightLog, write_events};
 
 /// The flight software and what it flies.
 pub trait Plant {
@@ -155,14 +155,17 @@ struct CycleLog {
 
 impl CycleLog {
     fn create(path: &Path, meta: &LogMeta) -> anyhow::Result<Self> {
+        // Default options: log time from the drivers' clock, which counts from boot
+        // (TimeBase::SinceBoot), and closed chunks synced in the background.
         let mut writer = FlightLogWriter::create_file(path, meta, WriterOptions::default())
             .with_context(|| format!("cannot create the flight log {}", path.display()))?;
-        let mut channel = |topic: &str| {
-            writer
-                .channel(topic)
-                .with_context(|| format!("cannot add channel `{topic}` to {}", path.display()))
-        };
-        let (cycle, event) = (channel("cycle")?, channel("event")?);
+        let context = |topic: &str| format!("cannot add channel `{topic}` to {}", path.display());
+        let cycle = writer
+            .channel_for::<CycleRecord>("cycle")
+            .with_context(|| context("cycle"))?;
+        let event = writer
+            .channel_for::<EventRecord>("event")
+            .with_context(|| context("event"))?;
         Ok(Self {
             writer,
             cycle,

@@ -9,6 +9,7 @@ mod failure;
 mod gcs;
 mod hull;
 mod inputs;
+mod log_recover;
 mod output;
 mod scenarios;
 mod simulate;
@@ -91,6 +92,9 @@ enum Command {
     /// vehicle running `sepiida fly`, over MAVLink.
     #[command(after_help = gcs::EXIT_STATUS_HELP)]
     Gcs(gcs::GcsArgs),
+    /// Flight logs: `log recover FILE` turns a killed log into a finished one.
+    #[command(after_help = EXIT_STATUS_HELP)]
+    Log(log_recover::LogArgs),
 }
 
 #[derive(Debug, Args)]
@@ -146,6 +150,7 @@ fn main() -> ExitCode {
         Command::Mission(a) => sitl::mission_cmd::run(a),
         Command::Fly(a) => sepiida_onboard::run(a),
         Command::Gcs(a) => gcs::run(a),
+        Command::Log(a) => log_recover::run(a),
     };
     failure::report_exit(result)
 }
