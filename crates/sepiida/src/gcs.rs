@@ -7,6 +7,7 @@
 //! did not answer.
 
 mod key;
+mod serve;
 mod session;
 mod show;
 mod transfer;
@@ -94,6 +95,10 @@ enum GcsCommand {
     /// Signing keys: generate one, show its fingerprint.
     #[command(subcommand)]
     Key(KeyCommand),
+    /// The web ground station: keeps the link (and the key) here and serves a page with
+    /// live plots, abort, parameters, the mission editor with a shore-side prediction, and
+    /// logs (docs/web-gcs.md). Runs until interrupted.
+    Serve(serve::ServeArgs),
 }
 
 #[derive(Debug, Subcommand)]
@@ -275,6 +280,7 @@ fn dispatch(a: GcsArgs) -> Result<(), Fail> {
         GcsCommand::Log(LogCommand::Download { name, out }) => {
             transfer::log_download(&ep, &name, out.as_deref())
         }
+        GcsCommand::Serve(a) => serve::run(&ep, a),
     }
 }
 
