@@ -4,7 +4,7 @@
 
 const $ = (id) => document.getElementById(id);
 const MAX_ROWS = 36000; // 1 h at the 10 Hz attitude rate
-const COLORS = { live: "#003a9e", ref: "#000000", pred: "#d95f00", cmd: "#7a7a7a" };
+const COLORS = { live: "#003a9e", ref: "#000000", pred: "#d95f00", predUnder: "rgba(217, 95, 0, 0.45)", cmd: "#7a7a7a" };
 
 // ------------------------------------------------------------------ small helpers
 
@@ -60,13 +60,17 @@ let vehicleMission = null;
 let dirty = false;
 let rowsSeen = 0;
 
-// Latency: the vehicle's signature time → the row plotted, and the station's receive time
-// → the page's receive time. Read by the end-to-end test and the measurement script.
-const stats = { plotted: [], toPage: [], pending: [] };
+// Latency, read by the end-to-end test and the measurement script: the station's receive
+// time → the page's receive time, and → the frame that drew the row. Both clocks are this
+// machine's when the browser runs on the station's machine (as in the tests); elsewhere
+// they include the two machines' clock offset. The vehicle → station leg is also kept, from
+// the MAVLink 2 signature timestamps, but the signature clocks agree with wall time only
+// to some tens of ms (docs/web-gcs.md), so that one is not a latency measurement.
+const stats = { plotted: [], toPage: [], toStation: [], pending: [] };
 window.sepiidaStats = () => {
   const q = (a, p) => { if (!a.length) return null; const s = [...a].sort((x, y) => x - y); return s[Math.min(s.length - 1, Math.floor(p * s.length))]; };
   const sum = (a) => ({ n: a.length, p50: q(a, 0.5), p95: q(a, 0.95), max: a.length ? Math.max(...a) : null });
-  return { vehicleToPlotMs: sum(stats.plotted), stationToPageMs: sum(stats.toPage), rows: rowsSeen, depthPoints: live.depth.filter((d) => d !== null).length };
+  return { stationToPlotMs: sum(stats.plotted), stationToPageMs: sum(stats.toPage), signatureToStationMs: sum(stats.toStation), rows: rowsSeen, depthPoints: live.depth.filter((d) => d !== null).length };
 };
 
 function clearLive() { for (const k of Object.keys(live)) live[k] = []; }
@@ -82,23 +86,34 @@ function addRows(rows) {
     live.mass.push(r[4]); live.massCmd.push(r[5]); live.blad.push(r[6]); live.bladCmd.push(r[7]); live.batt.push(r[8]);
     rowsSeen++;
     if (r[9]) stats.toPage.push(recv - r[9]);
-    if (r[10]) stats.pending.push(r[10]);
+    if (r[9]) stats.pending.push(r[9]);
+    if (r[9] && r[10]) stats.toStation.push(r[9] - r[10]);
   }
   if (live.t.length > MAX_ROWS) {
     const cut = live.t.length - MAX_ROWS + 3600;
     for (const k of Object.keys(live)) live[k].splice(0, cut);
   }
   if (stats.toPage.length > 5000) stats.toPage.splice(0, 1000);
+  if (stats.toStation.length > 5000) stats.toStation.splice(0, 1000);
   dirty = true;
 }
 
 // ------------------------------------------------------------------ plots
 
+function spanAtLeast(min, max, span) {
+  if (min === null || max === null || !Number.isFinite(min) || !Number.isFinite(max)) return [0, Math.max(span, 1)];
+  const pad = (max - min) * 0.05;
+  let lo = min - pad, hi = max + pad;
+  if (hi - lo < span) { const c = (hi + lo) / 2; lo = c - span / 2; hi = c + span / 2; }
+  return [lo, hi];
+}
+
 function mkPlot(el, series, opts) {
   const width = Math.max(260, el.clientWidth || el.parentElement.clientWidth - 12);
   const o = {
     width, height: opts.height || 170,
-    scales: { x: { time: false }, y: opts.ydir ? { dir: opts.ydir } : {} },
+    // A minimum span, so that sensor noise is not blown up to fill the plot.
+    scales: { x: { time: false }, y: { dir: opts.ydir || 1, range: (u, min, max) => spanAtLeast(min, max, opts.minSpan || 0) } },
     axes: [
       { stroke: "#000", grid: { stroke: "#ccc" }, ticks: { stroke: "#000" }, label: opts.xlabel || "vehicle time (s)", font: "13px system-ui", labelFont: "13px system-ui" },
       { stroke: "#000", grid: { stroke: "#ccc" }, ticks: { stroke: "#000" }, font: "13px system-ui", size: 56 },
@@ -128,38 +143,37 @@ window.addEventListener("resize", () => { resizePlots(); dirty = true; });
 function initPlots() {
   const phone = window.innerWidth < 600;
   const h = phone ? 140 : 170;
+  // The prediction first, wide and pale, so that the live trace is drawn over it.
   plots.depth = mkPlot($("p-depth"), [
+    { label: "predicted", color: COLORS.predUnder, width: 5, digits: 2 },
     { label: "depth", color: COLORS.live, digits: 2 },
-    { label: "predicted", color: COLORS.pred, dash: [10, 5], digits: 2 },
-  ], { ydir: -1, height: h });
+  ], { ydir: -1, height: h, minSpan: 1 });
   plots.pitch = mkPlot($("p-pitch"), [
+    { label: "predicted", color: COLORS.predUnder, width: 5, digits: 1 },
     { label: "pitch", color: COLORS.live, digits: 1 },
     { label: "reference", color: COLORS.ref, dash: [4, 4], digits: 1 },
-    { label: "predicted", color: COLORS.pred, dash: [10, 5], digits: 1 },
-  ], { height: h });
+  ], { height: h, minSpan: 10 });
   plots.mass = mkPlot($("p-mass"), [
     { label: "position", color: COLORS.live, digits: 2 },
     { label: "command", color: COLORS.cmd, dash: [4, 4], digits: 2 },
-  ], { height: h });
+  ], { height: h, minSpan: 1 });
   plots.bladder = mkPlot($("p-bladder"), [
     { label: "volume", color: COLORS.live, digits: 1 },
     { label: "command", color: COLORS.cmd, dash: [4, 4], digits: 1 },
-  ], { height: h });
-  plots.battery = mkPlot($("p-battery"), [{ label: "battery", color: COLORS.live, digits: 2 }], { height: phone ? 110 : 130 });
-  plots.pDepth = mkPlot($("pp-depth"), [{ label: "depth", color: COLORS.pred, digits: 2 }], { ydir: -1, xlabel: "mission time (s)" });
+  ], { height: h, minSpan: 20 });
+  plots.battery = mkPlot($("p-battery"), [{ label: "battery", color: COLORS.live, digits: 2 }], { height: phone ? 110 : 130, minSpan: 0.5 });
+  plots.pDepth = mkPlot($("pp-depth"), [{ label: "depth", color: COLORS.pred, digits: 2 }], { ydir: -1, xlabel: "mission time (s)", minSpan: 1 });
   plots.pPitch = mkPlot($("pp-pitch"), [
     { label: "pitch", color: COLORS.pred, digits: 1 },
     { label: "reference", color: COLORS.ref, dash: [4, 4], digits: 1 },
-  ], { xlabel: "mission time (s)" });
-  plots.lvDepth = mkPlot($("lv-depth"), [{ label: "depth", color: COLORS.live, digits: 2 }], { ydir: -1, xlabel: "flight-software time (s)" });
+  ], { xlabel: "mission time (s)", minSpan: 10 });
+  plots.lvDepth = mkPlot($("lv-depth"), [{ label: "depth", color: COLORS.live, digits: 2 }], { ydir: -1, xlabel: "flight-software time (s)", minSpan: 1 });
   plots.lvPitch = mkPlot($("lv-pitch"), [
     { label: "pitch", color: COLORS.live, digits: 1 },
     { label: "reference", color: COLORS.ref, dash: [4, 4], digits: 1 },
   ], { xlabel: "flight-software time (s)" });
-  plots.lvAct = mkPlot($("lv-act"), [
-    { label: "mass (cm)", color: COLORS.live, digits: 2 },
-    { label: "bladder (cm³)", color: COLORS.pred, digits: 1 },
-  ], { xlabel: "flight-software time (s)" });
+  plots.lvMass = mkPlot($("lv-mass"), [{ label: "mass", color: COLORS.live, digits: 2 }], { xlabel: "flight-software time (s)", minSpan: 1 });
+  plots.lvBladder = mkPlot($("lv-bladder"), [{ label: "bladder", color: COLORS.live, digits: 1 }], { xlabel: "flight-software time (s)", minSpan: 20 });
 }
 
 function lowerBound(a, x) {
@@ -194,7 +208,9 @@ function overlay() {
 
 function render() {
   requestAnimationFrame(render);
-  if (!dirty || $("tab-live").hidden) return;
+  // Rows that come while the plots are not shown are not "plotted" when the tab opens.
+  if ($("tab-live").hidden) { stats.pending = []; return; }
+  if (!dirty) return;
   dirty = false;
   const n = live.t.length;
   const win = Number($("window").value);
@@ -207,11 +223,11 @@ function render() {
   let xMax = tEnd;
   if (ov) {
     // Show where the vehicle is going: the prediction a quarter-window ahead of now.
-    const ahead = win * 0.25;
+    const ahead = state && state.mode === "MISSION" ? win * 0.25 : 0;
     const j0 = lowerBound(ov.t, tEnd - win), j1 = lowerBound(ov.t, tEnd + ahead);
     px = ov.t.slice(j0, j1); pd = ov.depth.slice(j0, j1); pp = ov.pitch.slice(j0, j1);
     if (px.length) xMax = Math.max(tEnd, px[px.length - 1]);
-    $("overlay-note").textContent = "dashed orange: the shore's prediction for this mission";
+    $("overlay-note").textContent = "wide orange: the shore's prediction for this mission";
   } else {
     $("overlay-note").textContent = "";
   }
@@ -220,13 +236,13 @@ function render() {
     u.setScale("x", { min: Math.max(tEnd - win, x.length ? x[0] : 0), max: Math.max(xMax, (x[0] ?? 0) + 1) });
   };
   let [x, a, b] = merge(xs, [sl(live.depth)], px, [pd]);
-  setX(plots.depth, x, [a[0], b[0]]);
+  setX(plots.depth, x, [b[0], a[0]]);
   [x, a, b] = merge(xs, [sl(live.pitch), sl(live.ref)], px, [pp]);
-  setX(plots.pitch, x, [a[0], a[1], b[0]]);
+  setX(plots.pitch, x, [b[0], a[0], a[1]]);
   setX(plots.mass, xs, [sl(live.mass), sl(live.massCmd)]);
   setX(plots.bladder, xs, [sl(live.blad), sl(live.bladCmd)]);
   setX(plots.battery, xs, [sl(live.batt)]);
-  // The rows drawn by this frame: their latency from the vehicle's signature time.
+  // The rows drawn by this frame: their latency from the station's receive time.
   const now = Date.now();
   for (const v of stats.pending) stats.plotted.push(now - v);
   stats.pending = [];
@@ -238,12 +254,15 @@ function render() {
 function setPill(el, text, cls) { el.textContent = text; el.className = `pill ${cls || ""}`; }
 
 let wsOpen = false;
+// What each mode means at a glance; the raw name is in data-mode.
+const MODE_TEXT = { IDLE: "IDLE", MISSION: "MISSION", COMPLETE: "COMPLETE", ABORT: "ABORTED · rising", SURFACED: "SURFACED" };
 function showState() {
   const s = state;
   const mode = $("mode");
   if (!wsOpen) { mode.textContent = "NO SERVER"; mode.className = "badge m-LOST"; }
   else if (!s || !s.link.ok) { mode.textContent = s && s.mode ? `NO LINK (${s.mode})` : "NO LINK"; mode.className = "badge m-LOST"; }
-  else { mode.textContent = s.mode || "?"; mode.className = `badge m-${s.mode}`; }
+  else { mode.textContent = MODE_TEXT[s.mode] || s.mode || "?"; mode.className = `badge m-${s.mode}`; }
+  mode.dataset.mode = wsOpen && s && s.link.ok ? s.mode || "" : "LOST";
   if (!s) return;
   setPill($("armed"), s.armed ? "ARMED" : "disarmed", s.armed ? "warn" : "");
   const l = s.link;
@@ -255,7 +274,7 @@ function showState() {
   setPill($("sensors"), `${h(s.pitch_healthy, "pitch")} · ${h(s.depth_healthy, "depth")}`, sensorsOk ? (s.pitch_healthy ? "good" : "") : "bad");
   setPill($("battery"), `battery ${fmt(s.battery_v, 2, "V")}`, "");
   $("depth").textContent = `depth ${fmt(s.depth_m, 2, "m")}`;
-  $("pitch").textContent = `pitch ${fmt(s.pitch_deg, 1, "°")}`;
+  $("pitch").textContent = `pitch ${fmt(s.pitch_deg, 1)}°`;
   $("step").textContent = s.step !== null && s.step !== undefined ? `step ${s.step}` : "";
   $("start").disabled = !l.ok || s.mode === "MISSION";
   $("stop").disabled = !l.ok || s.mode !== "MISSION";
@@ -267,7 +286,7 @@ function addText(t, local) {
   const sev = document.createElement("span");
   sev.className = "sev";
   const at = t.vehicle_t_s !== null && t.vehicle_t_s !== undefined ? `${t.vehicle_t_s.toFixed(1)} s ` : "";
-  sev.textContent = `${at}${local ? "STATION" : t.severity}`;
+  sev.textContent = `${at}${local ? "STATION" : t.severity} `;
   li.appendChild(sev);
   li.appendChild(document.createTextNode(t.text));
   const list = $("feed-list");
@@ -516,7 +535,7 @@ function paramRow(p) {
   tr.dataset.search = `${p.name} ${p.description || ""}`.toLowerCase();
   const td = (text, cls) => { const d = document.createElement("td"); d.textContent = text; if (cls) d.className = cls; tr.appendChild(d); return d; };
   td(p.name, "name");
-  const vcell = td("", p.changed ? "changed" : "");
+  const vcell = td("", p.changed ? "value changed" : "value");
   const input = document.createElement("input");
   input.type = "text"; input.inputMode = "decimal"; input.value = String(p.value); input.name = p.name;
   input.setAttribute("aria-label", `${p.name} value`);
@@ -534,10 +553,11 @@ function paramRow(p) {
     set.disabled = true; result.textContent = "setting…"; result.className = "result";
     const r = await api("/api/params/set", { name: p.name, value });
     set.disabled = false;
-    if (r.json.ok) { result.textContent = `set to ${r.json.value}`; result.className = "result good"; input.value = String(r.json.value); vcell.className = r.json.value !== p.default ? "changed" : ""; }
+    if (r.json.ok) { result.textContent = `set to ${r.json.value}`; result.className = "result good"; input.value = String(r.json.value); vcell.className = r.json.value !== p.default ? "value changed" : "value"; }
     else {
       const kept = r.json.kept !== undefined && r.json.kept !== null ? ` — it stays ${r.json.kept}` : "";
-      result.textContent = `refused: ${r.json.reason}${kept}`; result.className = "result bad";
+      const why = /refused/.test(r.json.reason) ? r.json.reason : `refused: ${r.json.reason}`;
+      result.textContent = `${why}${kept}`; result.className = "result bad";
       if (r.json.kept !== undefined && r.json.kept !== null) input.value = String(r.json.kept);
     }
   };
@@ -549,7 +569,7 @@ function paramRow(p) {
 
 function onParamChanged(name, value) {
   const r = paramRows.get(name);
-  if (r && document.activeElement !== r.input) { r.input.value = String(value); r.vcell.className = value !== r.p.default ? "changed" : ""; }
+  if (r && document.activeElement !== r.input) { r.input.value = String(value); r.vcell.className = value !== r.p.default ? "value changed" : "value"; }
 }
 
 function filterParams() {
@@ -571,7 +591,8 @@ async function loadLogs() {
   const r = await api("/api/logs");
   if (!r.json.ok) { $("log-note").textContent = r.json.reason; return; }
   logsLoaded = true;
-  $("log-note").textContent = `${r.json.logs.length} logs on the vehicle; downloads go to ${r.json.folder} on the station`;
+  const n = r.json.logs.length;
+  $("log-note").textContent = `${n} log${n === 1 ? "" : "s"} on the vehicle; downloads go to ${r.json.folder} on the station`;
   const body = $("log-table").querySelector("tbody");
   body.textContent = "";
   logRows.clear();
@@ -610,12 +631,13 @@ function logRow(l) {
 function showLogRow(row, held, size, d) {
   const running = d && d.state === "running";
   const s = d && d.size ? d.size : size;
-  const got = d && (running || d.state === "done") ? d.got : held;
+  // Not running: what is on the shore's disk now (a file may have been cut or removed).
+  const got = running ? d.got : held;
   row.prog.max = Math.max(1, s); row.prog.value = Math.min(got, s);
   let text = `${bytes(got)} (${s ? Math.floor((100 * got) / s) : 0}%)`;
   if (running && d.resumed_at) text += `, resumed at ${bytes(d.resumed_at)}`;
   if (d && d.state.startsWith("failed")) text += ` — ${d.state}`;
-  if (d && d.state === "done") text += " — downloaded";
+  if (d && d.state === "done" && got >= s) text += " — downloaded";
   row.label.textContent = text;
   row.dl.disabled = running;
   row.dl.textContent = running ? "Downloading…" : got > 0 && got < s ? "Resume download" : got >= s && s > 0 ? "Download again" : "Download";
@@ -639,7 +661,8 @@ async function viewLog(name) {
   $("viewer-note").textContent = `${p.cycles} cycle records, ${p.state}`;
   plots.lvDepth.setData([p.t_s, p.depth_m]);
   plots.lvPitch.setData([p.t_s, p.pitch_deg, p.pitch_ref_deg]);
-  plots.lvAct.setData([p.t_s, p.mass_cm, p.bladder_cm3]);
+  plots.lvMass.setData([p.t_s, p.mass_cm]);
+  plots.lvBladder.setData([p.t_s, p.bladder_cm3]);
   const ol = $("viewer-events");
   ol.textContent = "";
   for (const [t, kind, text] of p.events.slice(0, 200)) {
@@ -669,7 +692,7 @@ async function start() {
   requestAnimationFrame(render);
   setInterval(() => {
     const st = window.sepiidaStats();
-    $("rate").textContent = st.vehicleToPlotMs.n ? `latency vehicle → plot ${st.vehicleToPlotMs.p50} ms (median)` : "";
+    $("rate").textContent = st.stationToPlotMs.n ? `station → plot ${Math.round(st.stationToPlotMs.p50)} ms (median)` : "";
   }, 2000);
 }
 start();

@@ -45,13 +45,15 @@ function pass(what, detail) {
 
 let stack, browser;
 async function main() {
-  stack = await startStack(work, { depthM: 1.5, durationS: 170 });
+  stack = await startStack(work, { depthM: 3, durationS: 170 });
   pass("vehicle and station started", `vehicle ${stack.fly.value}, ${stack.url}`);
   browser = await launchBrowser();
   const context = await browser.newContext({ viewport: { width: 1366, height: 900 }, acceptDownloads: true });
   const page = await context.newPage();
   const consoleErrors = [];
-  page.on("console", (m) => { if (m.type() === "error") consoleErrors.push(m.text()); });
+  // HTTP errors the test causes on purpose (the refused parameter: 422) are logged by the
+  // browser as "Failed to load resource"; script errors are what must not happen.
+  page.on("console", (m) => { if (m.type() === "error" && !m.text().startsWith("Failed to load resource")) consoleErrors.push(m.text()); });
   page.on("pageerror", (e) => consoleErrors.push(String(e)));
   const shot = (name) => page.screenshot({ path: path.join(shots, `${name}.png`), fullPage: false });
 
@@ -69,9 +71,9 @@ async function main() {
   await page.waitForTimeout(1500);
   const b = await page.evaluate(() => window.sepiidaStats());
   if (!(b.rows > a.rows && b.depthPoints > a.depthPoints)) throw new Error(`no new rows: ${JSON.stringify(a)} then ${JSON.stringify(b)}`);
-  const plotted = await page.evaluate(() => [plots.depth.data[1].filter((v) => v !== null).length, plots.pitch.data[1].filter((v) => v !== null).length]);
+  const plotted = await page.evaluate(() => [plots.depth.data[2].filter((v) => v !== null).length, plots.pitch.data[2].filter((v) => v !== null).length]);
   if (!(plotted[0] > 3 && plotted[1] > 20)) throw new Error(`plots hold ${plotted} depth/pitch points`);
-  await page.waitForFunction(() => document.getElementById("mode").textContent === "IDLE", null, { timeout: 10000 });
+  await page.waitForFunction(() => document.getElementById("mode").dataset.mode === "IDLE", null, { timeout: 10000 });
   await shot("01-live");
   pass("live depth and pitch update", `${a.rows} → ${b.rows} rows, plotted ${plotted[0]} depth and ${plotted[1]} pitch points`);
 
@@ -79,7 +81,7 @@ async function main() {
   await page.click('#tabs button[data-tab="params"]');
   const kp = page.locator('#param-table input[name="PIT_KP"]');
   await kp.waitFor({ timeout: 15000 });
-  const kpRow = page.locator("#param-table tr", { has: kp });
+  const kpRow = page.locator('#param-table tr:has(input[name="PIT_KP"])');
   await kp.fill("0.35");
   await kpRow.locator("button").click();
   await page.waitForFunction(() => /set to 0\.35/.test(document.querySelector('#param-table tr:has(input[name="PIT_KP"]) td.result').textContent), null, { timeout: 10000 });
@@ -135,11 +137,11 @@ async function main() {
   await page.click("#start");
   await page.waitForSelector("#confirm-dialog[open]");
   await page.click("#confirm-yes");
-  await page.waitForFunction(() => document.getElementById("mode").textContent === "MISSION", null, { timeout: 10000 });
+  await page.waitForFunction(() => document.getElementById("mode").dataset.mode === "MISSION", null, { timeout: 10000 });
   await page.waitForTimeout(9000); // into the sine, so the trace and the overlay show it
   const overlay = await page.textContent("#overlay-note");
   if (!/prediction/.test(overlay)) throw new Error("no prediction overlay during the mission");
-  const predOnLive = await page.evaluate(() => plots.pitch.data[3].filter((v) => v !== null).length);
+  const predOnLive = await page.evaluate(() => plots.pitch.data[1].filter((v) => v !== null).length);
   if (predOnLive < 10) throw new Error(`the live pitch plot has ${predOnLive} predicted points`);
   await shot("06-mission-running");
   pass("mission running, prediction over the live trace", `${predOnLive} predicted pitch points in view`);
@@ -155,15 +157,14 @@ async function main() {
   const abortMs = Date.now() - t0;
   const abortText = await page.textContent("#feed-list li.abort");
   if (!/ABORT/.test(abortText)) throw new Error(`the highlighted feed entry is not the abort: ${abortText}`);
-  await page.waitForFunction(() => ["ABORT", "SURFACED"].includes(document.getElementById("mode").textContent), null, { timeout: 5000 });
+  await page.waitForFunction(() => ["ABORT", "SURFACED"].includes(document.getElementById("mode").dataset.mode), null, { timeout: 5000 });
   await shot("08-aborted");
   pass("abort in the feed, highlighted", `${abortText.trim()}; two clicks to the vehicle's text in ${abortMs} ms`);
 
-  step = "the vehicle surfaces";
-  await page.waitForFunction(() => document.getElementById("mode").textContent === "SURFACED", null, { timeout: 60000 });
-  const depthAfter = await page.evaluate(() => state.depth_m);
-  await shot("09-surfaced");
-  pass("the vehicle surfaced", `depth ${depthBefore} m → ${depthAfter} m`);
+  step = "the vehicle is surfacing";
+  // Rising: the abort's recovery (full buoyancy, mass aft) at work.
+  await page.waitForFunction((d0) => state.mode === "ABORT" && state.depth_m < d0 - 0.3, depthBefore, { timeout: 30000 });
+  pass("the vehicle is rising", `depth ${depthBefore} m → ${await page.evaluate(() => state.depth_m)} m`);
 
   step = "download the log";
   await page.click('#tabs button[data-tab="logs"]');
@@ -200,6 +201,12 @@ async function main() {
   await shot("10-log-viewer");
   pass("log viewed and saved", `${viewerNote}; saved ${fs.statSync(saved).size} bytes`);
 
+  step = "the vehicle surfaces";
+  await page.waitForFunction(() => document.getElementById("mode").dataset.mode === "SURFACED", null, { timeout: 60000 });
+  const depthAfter = await page.evaluate(() => state.depth_m);
+  await shot("09-surfaced");
+  pass("the vehicle surfaced", `depth ${depthBefore} m → ${depthAfter} m`);
+
   step = "phone layout";
   const phone = await browser.newContext({ viewport: { width: 390, height: 844 }, deviceScaleFactor: 2, isMobile: true, hasTouch: true });
   const pp = await phone.newPage();
@@ -211,7 +218,8 @@ async function main() {
   pass("phone layout: ABORT on the first screen", `at y ${abortBox.y.toFixed(0)}, ${abortBox.height.toFixed(0)} px high`);
 
   const lat = await page.evaluate(() => window.sepiidaStats());
-  pass("latency", `vehicle → plot p50 ${lat.vehicleToPlotMs.p50} ms p95 ${lat.vehicleToPlotMs.p95} ms (n ${lat.vehicleToPlotMs.n}); station → page p50 ${lat.stationToPageMs.p50} ms`);
+  const r1 = (x) => (x === null ? "—" : x.toFixed(1));
+  pass("latency", `station → plot p50 ${r1(lat.stationToPlotMs.p50)} ms p95 ${r1(lat.stationToPlotMs.p95)} ms (n ${lat.stationToPlotMs.n}); station → page p50 ${r1(lat.stationToPageMs.p50)} ms p95 ${r1(lat.stationToPageMs.p95)} ms`);
   if (consoleErrors.length) throw new Error(`the page logged errors: ${consoleErrors.join(" | ")}`);
 }
 
@@ -232,7 +240,7 @@ if (!failed && stack) {
   const overruns = field(flySummary, "host overruns");
   // The vehicle's loop is not ours to slow down.
   if (overruns === null) failed = new Error(`fly printed no summary:\n${flySummary}`);
-  else pass("the vehicle's loop kept time", `host overruns ${overruns}, ${field(flySummary, "cycles")} cycles`);
+  else pass("the vehicle's loop kept time", `host overruns ${overruns}, ${field(flySummary, "cycles")} cycles; fly: ${field(flySummary, "ended")}`);
 }
 fs.writeFileSync(path.join(shots, "results.txt"), results.join("\n") + "\n");
 if (failed) {
