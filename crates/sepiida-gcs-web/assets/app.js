@@ -66,11 +66,15 @@ let rowsSeen = 0;
 // they include the two machines' clock offset. The vehicle → station leg is also kept, from
 // the MAVLink 2 signature timestamps, but the signature clocks agree with wall time only
 // to some tens of ms (docs/web-gcs.md), so that one is not a latency measurement.
-const stats = { plotted: [], toPage: [], toStation: [], pending: [] };
+// `boot`: the station's receive time minus the vehicle's flight-software time: constant
+// but for the latency of the vehicle → station leg, so its spread above the minimum is
+// that leg's variable part (no clock offset in it).
+const stats = { plotted: [], toPage: [], toStation: [], boot: [], pending: [] };
 window.sepiidaStats = () => {
   const q = (a, p) => { if (!a.length) return null; const s = [...a].sort((x, y) => x - y); return s[Math.min(s.length - 1, Math.floor(p * s.length))]; };
   const sum = (a) => ({ n: a.length, p50: q(a, 0.5), p95: q(a, 0.95), max: a.length ? Math.max(...a) : null });
-  return { stationToPlotMs: sum(stats.plotted), stationToPageMs: sum(stats.toPage), signatureToStationMs: sum(stats.toStation), rows: rowsSeen, depthPoints: live.depth.filter((d) => d !== null).length };
+  const lo = stats.boot.length ? Math.min(...stats.boot) : 0;
+  return { vehicleToStationAboveFastestMs: sum(stats.boot.map((b) => b - lo)), stationToPlotMs: sum(stats.plotted), stationToPageMs: sum(stats.toPage), signatureToStationMs: sum(stats.toStation), rows: rowsSeen, depthPoints: live.depth.filter((d) => d !== null).length };
 };
 
 function clearLive() { for (const k of Object.keys(live)) live[k] = []; }
@@ -88,6 +92,7 @@ function addRows(rows) {
     if (r[9]) stats.toPage.push(recv - r[9]);
     if (r[9]) stats.pending.push(r[9]);
     if (r[9] && r[10]) stats.toStation.push(r[9] - r[10]);
+    if (r[9]) stats.boot.push(r[9] - t * 1000);
   }
   if (live.t.length > MAX_ROWS) {
     const cut = live.t.length - MAX_ROWS + 3600;
@@ -95,6 +100,7 @@ function addRows(rows) {
   }
   if (stats.toPage.length > 5000) stats.toPage.splice(0, 1000);
   if (stats.toStation.length > 5000) stats.toStation.splice(0, 1000);
+  if (stats.boot.length > 20000) stats.boot.splice(0, 5000);
   dirty = true;
 }
 

@@ -230,7 +230,7 @@ mod tests {
         };
         let host = (header::HOST, "192.168.1.5:8080");
         assert_eq!(
-            a.check(&Method::GET, &headers(&[host.clone()])),
+            a.check(&Method::GET, &headers(std::slice::from_ref(&host))),
             Err(Refusal::Token)
         );
         let cookie = headers(&[

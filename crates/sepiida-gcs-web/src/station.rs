@@ -574,9 +574,13 @@ impl Task {
             if let Some(hb) = self.ground.heartbeat_due(now) {
                 self.send(now, &hb).await;
             }
-            for m in out.drain(..).collect::<Vec<_>>() {
-                self.send(now, &m).await;
+            let msgs = std::mem::take(&mut out);
+            for m in &msgs {
+                self.send(now, m).await;
             }
+            // The allocation is kept for the next round.
+            out = msgs;
+            out.clear();
             if now >= self.next_state_s {
                 self.next_state_s = now + STATE_PERIOD_S;
                 self.publish_state(now);
@@ -807,13 +811,13 @@ mod tests {
     fn rows_are_compact_arrays() {
         let r = Row {
             t_s: 1.23456,
-            pitch_deg: Some(-3.14159),
+            pitch_deg: Some(-1.23456),
             rx_unix_ms: 5.0,
             ..Row::default()
         };
         assert_eq!(
             serde_json::to_string(&r).unwrap(),
-            "[1.235,null,-3.14,null,null,null,null,null,null,5.0,null]"
+            "[1.235,null,-1.23,null,null,null,null,null,null,5.0,null]"
         );
     }
 }
