@@ -45,8 +45,6 @@ for (const [i, p] of pages.entries()) {
   console.log(`page ${i + 1} vehicle → station above the fastest frame: p50 ${r(s.vehicleToStationAboveFastestMs.p50)} p95 ${r(s.vehicleToStationAboveFastestMs.p95)} max ${r(s.vehicleToStationAboveFastestMs.max)} ms`);
   console.log(`page ${i + 1} latency: station → page p50 ${r(s.stationToPageMs.p50)} p95 ${r(s.stationToPageMs.p95)} max ${r(s.stationToPageMs.max)} ms; station → plotted p50 ${r(s.stationToPlotMs.p50)} p95 ${r(s.stationToPlotMs.p95)} max ${r(s.stationToPlotMs.max)} ms (n ${s.stationToPlotMs.n})`);
 }
-const browserCpu = await cpuOver(5);
-void browserCpu;
 await browser.close();
 await stop(stack.serve);
 const summary = await stop(stack.fly);
