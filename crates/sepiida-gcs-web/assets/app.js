@@ -209,7 +209,12 @@ function overlay() {
   if (!prediction || !state || state.mission_start_t_s === null || state.mission_start_t_s === undefined) return null;
   if (!vehicleMission || vehicleMission.hash !== prediction.hash) return null;
   const p = prediction.prediction, t0 = state.mission_start_t_s;
-  return { t: p.t_s.map((t) => t + t0), depth: p.depth_m, pitch: p.pitch_deg };
+  // Once the mission has ended (aborted, stopped, complete) the prediction stops there: the
+  // vehicle is no longer going where the mission would have taken it.
+  const end = state.mission_end_t_s ?? null;
+  let n = p.t_s.length;
+  if (end !== null && end >= t0) n = lowerBound(p.t_s, end - t0 + 1e-9);
+  return { t: p.t_s.slice(0, n).map((t) => t + t0), depth: p.depth_m.slice(0, n), pitch: p.pitch_deg.slice(0, n), ended: end !== null && end >= t0 };
 }
 
 function render() {
@@ -233,7 +238,9 @@ function render() {
     const j0 = lowerBound(ov.t, tEnd - win), j1 = lowerBound(ov.t, tEnd + ahead);
     px = ov.t.slice(j0, j1); pd = ov.depth.slice(j0, j1); pp = ov.pitch.slice(j0, j1);
     if (px.length) xMax = Math.max(tEnd, px[px.length - 1]);
-    $("overlay-note").textContent = "wide orange: the shore's prediction for this mission";
+    $("overlay-note").textContent = ov.ended
+      ? "wide orange: the shore's prediction, up to where the mission ended"
+      : "wide orange: the shore's prediction for this mission, a quarter-window ahead";
   } else {
     $("overlay-note").textContent = "";
   }

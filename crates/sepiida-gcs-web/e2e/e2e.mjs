@@ -143,8 +143,16 @@ async function main() {
   if (!/prediction/.test(overlay)) throw new Error("no prediction overlay during the mission");
   const predOnLive = await page.evaluate(() => plots.pitch.data[1].filter((v) => v !== null).length);
   if (predOnLive < 10) throw new Error(`the live pitch plot has ${predOnLive} predicted points`);
+  // Where the vehicle is going: the prediction runs ahead of the newest live row.
+  const ahead = await page.evaluate(() => {
+    const d = plots.pitch.data, lastLive = live.t[live.t.length - 1];
+    let lastPred = -Infinity;
+    d[0].forEach((x, i) => { if (d[1][i] !== null) lastPred = x; });
+    return lastPred - lastLive;
+  });
+  if (!(ahead > 10)) throw new Error(`the prediction is only ${ahead} s ahead of the live trace`);
   await shot("06-mission-running");
-  pass("mission running, prediction over the live trace", `${predOnLive} predicted pitch points in view`);
+  pass("mission running, prediction over the live trace", `${predOnLive} predicted pitch points in view, ${ahead.toFixed(0)} s ahead of now`);
 
   step = "abort";
   const depthBefore = await page.evaluate(() => state.depth_m);
@@ -198,14 +206,24 @@ async function main() {
   const head = fs.readFileSync(saved).subarray(0, 5);
   if (head.toString("latin1") !== "\x89MCAP") throw new Error("the saved file is not an MCAP file");
   await page.locator("#viewer-title").scrollIntoViewIfNeeded();
-  await shot("10-log-viewer");
+  await shot("09-log-viewer");
   pass("log viewed and saved", `${viewerNote}; saved ${fs.statSync(saved).size} bytes`);
 
   step = "the vehicle surfaces";
   await page.waitForFunction(() => document.getElementById("mode").dataset.mode === "SURFACED", null, { timeout: 60000 });
   const depthAfter = await page.evaluate(() => state.depth_m);
-  await shot("09-surfaced");
-  pass("the vehicle surfaced", `depth ${depthBefore} m → ${depthAfter} m`);
+  await page.click('#tabs button[data-tab="live"]');
+  await page.waitForTimeout(500);
+  // After the abort the prediction stops where the mission ended, not where it would have gone.
+  const past = await page.evaluate(() => {
+    const d = plots.depth.data;
+    let lastPred = -Infinity;
+    d[0].forEach((x, i) => { if (d[1][i] !== null) lastPred = x; });
+    return { lastPred, end: state.mission_end_t_s, note: document.getElementById("overlay-note").textContent };
+  });
+  if (past.end === null || past.lastPred > past.end + 0.5 || !/ended/.test(past.note)) throw new Error(`after the abort the prediction is drawn on: ${JSON.stringify(past)}`);
+  await shot("10-surfaced");
+  pass("the vehicle surfaced; the prediction stops at the abort", `depth ${depthBefore} m → ${depthAfter} m, prediction to ${past.lastPred.toFixed(1)} s, mission ended ${past.end.toFixed(1)} s`);
 
   step = "phone layout";
   const phone = await browser.newContext({ viewport: { width: 390, height: 844 }, deviceScaleFactor: 2, isMobile: true, hasTouch: true });

@@ -491,7 +491,9 @@ pub async fn command(
             if matches!(req.action, Action::Start) {
                 // The ACK is the start, to within a round trip: the prediction's time zero.
                 let vt = st.shared.vehicle_now_s();
-                st.shared.lock().snapshot.mission_start_t_s = vt;
+                let mut s = st.shared.lock();
+                s.snapshot.mission_start_t_s = vt;
+                s.snapshot.mission_end_t_s = None;
             }
             ok(json!({"ok": true, "message": done, "texts": texts_json(&outcome.texts)}))
         }

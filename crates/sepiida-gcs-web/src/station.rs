@@ -291,6 +291,10 @@ pub struct Snapshot {
     pub vehicle_t_s: Option<f64>,
     /// Vehicle time at which the running (or last) mission started (s).
     pub mission_start_t_s: Option<f64>,
+    /// Vehicle time at which the last mission left MISSION (complete, aborted, stopped);
+    /// None while it runs. The page draws the prediction only up to here: after an abort
+    /// the vehicle is not going where the mission would have taken it.
+    pub mission_end_t_s: Option<f64>,
     /// What each lane is doing (e.g. "download of /logs/flight-1.mcap").
     pub busy: Vec<String>,
 }
@@ -693,6 +697,17 @@ impl Task {
             if stale {
                 s.snapshot.mission_start_t_s = vt;
             }
+            s.snapshot.mission_end_t_s = None;
+        }
+        // Any mode but MISSION ends the mission, also when its MISSION heartbeat was never
+        // seen (an abort within a second of the start).
+        if let Some((_, new)) = mode_changed
+            && new != Some(GliderMode::Mission)
+        {
+            let mut s = self.shared.lock();
+            if s.snapshot.mission_end_t_s.is_none() {
+                s.snapshot.mission_end_t_s = vt;
+            }
         }
         {
             let mut s = self.shared.lock();
@@ -758,6 +773,7 @@ impl Task {
                 missed: self.named.missed,
                 vehicle_t_s: vt,
                 mission_start_t_s: s.snapshot.mission_start_t_s,
+                mission_end_t_s: s.snapshot.mission_end_t_s,
                 busy,
             };
             s.snapshot.clone()

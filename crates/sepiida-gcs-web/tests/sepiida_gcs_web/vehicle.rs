@@ -147,6 +147,12 @@ async fn parameters_commands_and_missions_reach_the_vehicle_and_its_refusals_com
         if j["state"]["mode"] == "ABORT" || j["state"]["mode"] == "SURFACED" {
             let texts = j["texts"].as_array().unwrap();
             assert!(texts.iter().any(|t| t["abort"] == true), "{j}");
+            // The mission's end is marked, after its start, so the page stops the prediction there.
+            let (start, end) = (
+                j["state"]["mission_start_t_s"].as_f64().unwrap(),
+                j["state"]["mission_end_t_s"].as_f64(),
+            );
+            assert!(end.is_some_and(|e| e >= start), "{j}");
             return;
         }
         tokio::time::sleep(Duration::from_millis(100)).await;

@@ -66,8 +66,8 @@ pub fn run(ep: &Endpoints, a: ServeArgs) -> Result<(), Fail> {
             })
         }
     };
-    let (vehicle_model, origin) = load_vehicle(a.vehicle_file.as_deref())
-        .map_err(|f| Fail::bad_input(anyhow!("{:#}", f)))?;
+    let (vehicle_model, origin) =
+        load_vehicle(a.vehicle_file.as_deref()).map_err(|f| Fail::bad_input(anyhow!("{:#}", f)))?;
     let signing_on = signing.is_some();
     let cfg = sepiida_gcs_web::Config {
         link: LinkConfig {
