@@ -66,20 +66,37 @@ let rowsSeen = 0;
 // they include the two machines' clock offset. The vehicle → station leg is also kept, from
 // the MAVLink 2 signature timestamps, but the signature clocks agree with wall time only
 // to some tens of ms (docs/web-gcs.md), so that one is not a latency measurement.
-// `boot`: the station's receive time minus the vehicle's flight-software time: constant
-// but for the latency of the vehicle → station leg, so its spread above the minimum is
-// that leg's variable part (no clock offset in it).
-const stats = { plotted: [], toPage: [], toStation: [], boot: [], pending: [] };
+// `boot`: [vehicle time, the station's receive time minus the vehicle's flight-software
+// time]: constant but for the vehicle → station leg's latency, and but for the vehicle's
+// skipped control cycles (its clock counts cycles, so each skip moves the constant up by a
+// period). Against the fastest frame of the 5 s before it, a frame's value is its latency
+// less that fastest frame's (on loopback well under 1 ms); a skip inflates the next 5 s by
+// one period, so the p95 is an upper bound.
+// `vehiclePlot`: [vehicle time, the page's clock when the row was drawn minus the vehicle's
+// time]: the same constant plus the whole vehicle → plot latency, read the same way.
+const BASELINE_S = 5;
+const stats = { plotted: [], vehiclePlot: [], toPage: [], toStation: [], boot: [], pending: [] };
+function aboveFastest(samples) {
+  const b = stats.boot, out = [];
+  for (const [t, v] of samples) {
+    let lo = Infinity, hi = 0, top = b.length;
+    while (hi < top) { const m = (hi + top) >> 1; if (b[m][0] <= t) hi = m + 1; else top = m; }
+    for (let i = hi - 1; i >= 0 && b[i][0] >= t - BASELINE_S; i--) lo = Math.min(lo, b[i][1]);
+    if (lo !== Infinity) out.push(v - lo);
+  }
+  return out;
+}
 window.sepiidaStats = () => {
   const q = (a, p) => { if (!a.length) return null; const s = [...a].sort((x, y) => x - y); return s[Math.min(s.length - 1, Math.floor(p * s.length))]; };
   const sum = (a) => ({ n: a.length, p50: q(a, 0.5), p95: q(a, 0.95), max: a.length ? Math.max(...a) : null });
-  const lo = stats.boot.length ? Math.min(...stats.boot) : 0;
-  return { vehicleToStationAboveFastestMs: sum(stats.boot.map((b) => b - lo)), stationToPlotMs: sum(stats.plotted), stationToPageMs: sum(stats.toPage), signatureToStationMs: sum(stats.toStation), rows: rowsSeen, depthPoints: live.depth.filter((d) => d !== null).length };
+  return { vehicleToStationAboveFastestMs: sum(aboveFastest(stats.boot.slice(-3000))), vehicleToPlotAboveFastestMs: sum(aboveFastest(stats.vehiclePlot)), stationToPlotMs: sum(stats.plotted), stationToPageMs: sum(stats.toPage), signatureToStationMs: sum(stats.toStation), rows: rowsSeen, depthPoints: live.depth.filter((d) => d !== null).length };
 };
 
-function clearLive() { for (const k of Object.keys(live)) live[k] = []; }
+// The vehicle's clock starts again with it: so does the latency baseline.
+function clearLive() { for (const k of Object.keys(live)) live[k] = []; stats.boot = []; }
 
-function addRows(rows) {
+// `history`: the rows of the hello, received long ago: not a latency.
+function addRows(rows, history = false) {
   const recv = Date.now();
   for (const r of rows) {
     const t = r[0];
@@ -89,10 +106,11 @@ function addRows(rows) {
     live.t.push(t); live.depth.push(r[1]); live.pitch.push(r[2]); live.ref.push(r[3]);
     live.mass.push(r[4]); live.massCmd.push(r[5]); live.blad.push(r[6]); live.bladCmd.push(r[7]); live.batt.push(r[8]);
     rowsSeen++;
+    if (r[9]) stats.boot.push([t, r[9] - t * 1000]);
+    if (history) continue;
     if (r[9]) stats.toPage.push(recv - r[9]);
-    if (r[9]) stats.pending.push(r[9]);
+    if (r[9]) stats.pending.push([r[9], t]);
     if (r[9] && r[10]) stats.toStation.push(r[9] - r[10]);
-    if (r[9]) stats.boot.push(r[9] - t * 1000);
   }
   if (live.t.length > MAX_ROWS) {
     const cut = live.t.length - MAX_ROWS + 3600;
@@ -257,9 +275,10 @@ function render() {
   setX(plots.battery, xs, [sl(live.batt)]);
   // The rows drawn by this frame: their latency from the station's receive time.
   const now = Date.now();
-  for (const v of stats.pending) stats.plotted.push(now - v);
+  for (const [rx, t] of stats.pending) { stats.plotted.push(now - rx); stats.vehiclePlot.push([t, now - t * 1000]); }
   stats.pending = [];
   if (stats.plotted.length > 5000) stats.plotted.splice(0, 1000);
+  if (stats.vehiclePlot.length > 5000) stats.vehiclePlot.splice(0, 1000);
 }
 
 // ------------------------------------------------------------------ the bar and the feed
@@ -323,7 +342,7 @@ function connect() {
     try { m = JSON.parse(ev.data); } catch (_) { return; }
     switch (m.type) {
       case "hello":
-        clearLive(); addRows(m.rows);
+        clearLive(); addRows(m.rows, true);
         $("feed-list").textContent = "";
         for (const t of m.texts) addText(t);
         state = m.state; showState();

@@ -237,7 +237,7 @@ async function main() {
 
   const lat = await page.evaluate(() => window.sepiidaStats());
   const r1 = (x) => (x === null ? "—" : x.toFixed(1));
-  pass("latency", `station → plot p50 ${r1(lat.stationToPlotMs.p50)} ms p95 ${r1(lat.stationToPlotMs.p95)} ms (n ${lat.stationToPlotMs.n}); station → page p50 ${r1(lat.stationToPageMs.p50)} ms p95 ${r1(lat.stationToPageMs.p95)} ms`);
+  pass("latency", `vehicle → plot (above the fastest frame's vehicle → station leg) p50 ${r1(lat.vehicleToPlotAboveFastestMs.p50)} ms p95 ${r1(lat.vehicleToPlotAboveFastestMs.p95)} ms; station → plot p50 ${r1(lat.stationToPlotMs.p50)} ms p95 ${r1(lat.stationToPlotMs.p95)} ms (n ${lat.stationToPlotMs.n}); station → page p50 ${r1(lat.stationToPageMs.p50)} ms p95 ${r1(lat.stationToPageMs.p95)} ms`);
   if (consoleErrors.length) throw new Error(`the page logged errors: ${consoleErrors.join(" | ")}`);
 }
 

@@ -36,12 +36,13 @@ for (let i = 0; i < 3; i++) {
 }
 await sleep(3000);
 // Latency over the measured window only.
-for (const p of pages) await p.evaluate(() => { stats.plotted = []; stats.toPage = []; stats.boot = []; });
+for (const p of pages) await p.evaluate(() => { stats.plotted = []; stats.vehiclePlot = []; stats.toPage = []; });
 const three = await cpuOver(WINDOW_S);
 console.log(`serve CPU, three browsers: ${three.toFixed(2)} % of one core over ${WINDOW_S} s`);
 for (const [i, p] of pages.entries()) {
   const s = await p.evaluate(() => window.sepiidaStats());
   const r = (x) => (x === null ? "—" : x.toFixed(1));
+  console.log(`page ${i + 1} vehicle → plotted above the fastest frame's vehicle → station leg: p50 ${r(s.vehicleToPlotAboveFastestMs.p50)} p95 ${r(s.vehicleToPlotAboveFastestMs.p95)} max ${r(s.vehicleToPlotAboveFastestMs.max)} ms (n ${s.vehicleToPlotAboveFastestMs.n})`);
   console.log(`page ${i + 1} vehicle → station above the fastest frame: p50 ${r(s.vehicleToStationAboveFastestMs.p50)} p95 ${r(s.vehicleToStationAboveFastestMs.p95)} max ${r(s.vehicleToStationAboveFastestMs.max)} ms`);
   console.log(`page ${i + 1} latency: station → page p50 ${r(s.stationToPageMs.p50)} p95 ${r(s.stationToPageMs.p95)} max ${r(s.stationToPageMs.max)} ms; station → plotted p50 ${r(s.stationToPlotMs.p50)} p95 ${r(s.stationToPlotMs.p95)} max ${r(s.stationToPlotMs.max)} ms (n ${s.stationToPlotMs.n})`);
 }
