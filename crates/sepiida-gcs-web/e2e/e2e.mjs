@@ -55,6 +55,19 @@ async function main() {
   // browser as "Failed to load resource"; script errors are what must not happen.
   page.on("console", (m) => { if (m.type() === "error" && !m.text().startsWith("Failed to load resource")) consoleErrors.push(m.text()); });
   page.on("pageerror", (e) => consoleErrors.push(String(e)));
+  // The signing key stays in the station: every HTTP body and WebSocket frame the page gets
+  // is searched for it (as the hex text of the key file and as base64 of its bytes).
+  const keyHex = fs.readFileSync(stack.key, "utf8").trim().toLowerCase();
+  const keyForms = [keyHex, Buffer.from(keyHex, "hex").toString("base64")];
+  let seenBytes = 0, sawParams = false;
+  const leaks = [];
+  const search = (where, text) => {
+    seenBytes += text.length;
+    if (text.includes("PIT_KP")) sawParams = true; // the search sees what the page sees
+    if (keyForms.some((k) => text.toLowerCase().includes(k.toLowerCase()))) leaks.push(where);
+  };
+  page.on("response", async (r) => { try { search(r.url(), (await r.body()).toString("latin1")); } catch (_) { /* a redirect or a download has no body here */ } });
+  page.on("websocket", (ws) => ws.on("framereceived", (f) => search(ws.url(), String(f.payload))));
   const shot = (name) => page.screenshot({ path: path.join(shots, `${name}.png`), fullPage: false });
 
   step = "load the page";
@@ -239,6 +252,12 @@ async function main() {
   const r1 = (x) => (x === null ? "—" : x.toFixed(1));
   pass("latency", `vehicle → plot (above the fastest frame's vehicle → station leg) p50 ${r1(lat.vehicleToPlotAboveFastestMs.p50)} ms p95 ${r1(lat.vehicleToPlotAboveFastestMs.p95)} ms; station → plot p50 ${r1(lat.stationToPlotMs.p50)} ms p95 ${r1(lat.stationToPlotMs.p95)} ms (n ${lat.stationToPlotMs.n}); station → page p50 ${r1(lat.stationToPageMs.p50)} ms p95 ${r1(lat.stationToPageMs.p95)} ms`);
   if (consoleErrors.length) throw new Error(`the page logged errors: ${consoleErrors.join(" | ")}`);
+  step = "the signing key never reaches the browser";
+  if (keyHex.length !== 64) throw new Error(`the key file is not 32 bytes of hex: ${keyHex.length} characters`);
+  if (leaks.length) throw new Error(`the signing key was sent to the browser in ${leaks.join(", ")}`);
+  if (!sawParams) throw new Error("the responses searched for the key never held the parameter list");
+  if (seenBytes < 100000) throw new Error(`only ${seenBytes} bytes of responses were searched for the key`);
+  pass("the signing key never reached the browser", `${(seenBytes / 1e6).toFixed(1)} MB of HTTP bodies and WebSocket frames searched`);
 }
 
 let failed = null;
