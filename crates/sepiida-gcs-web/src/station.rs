@@ -23,6 +23,8 @@ use tokio::net::UdpSocket;
 use tokio::sync::{broadcast, mpsc, oneshot};
 
 /// How often the exchanges are stepped when nothing arrives (their retries keep time).
+/// What the station asks of the kernel for the link's receive buffer.
+const RECEIVE_BUFFER_BYTES: usize = 1 << 20;
 const TICK: Duration = Duration::from_millis(20);
 /// Plot rows kept for a browser that connects late: 30 min at the 10 Hz attitude rate.
 pub const HISTORY_ROWS: usize = 18_000;
@@ -424,6 +426,12 @@ pub struct LinkConfig {
 /// Bind the socket and start the task on the current runtime.
 pub async fn start(cfg: LinkConfig) -> std::io::Result<Station> {
     let socket = UdpSocket::bind(cfg.listen).await?;
+    // The vehicle answers a parameter list or an FTP burst in one control cycle. With the
+    // kernel's default buffer (208 KiB, some 160 small datagrams on Linux) a station that is
+    // not scheduled for a few tens of ms loses frames: seen as 23 % loss after one parameter
+    // read on a loaded machine, the kernel's drop counter for the socket agreeing. 1 MiB
+    // holds several bursts; the kernel caps it at its rmem_max, which is not an error.
+    let _ = socket2::SockRef::from(&socket).set_recv_buffer_size(RECEIVE_BUFFER_BYTES);
     // Connected: the kernel keeps datagrams from anyone but the vehicle away, and reports
     // a closed port.
     socket.connect(cfg.vehicle).await?;
