@@ -15,7 +15,7 @@ use axum::http::{HeaderValue, StatusCode, header};
 use axum::middleware::Next;
 use axum::response::{IntoResponse, Response};
 use sepiida_fsw::params::{ParamKind, Registry};
-use sepiida_link::ftp::{LOG_DIR, MAX_DATA, MAX_UPLOAD, MISSION_PATH};
+use sepiida_link::ftp::{FtpError, LOG_DIR, MAX_DATA, MAX_UPLOAD, MISSION_PATH};
 use sepiida_link::{
     Command, FtpDownload, FtpList, FtpUpload, GcsError, ParamEntry, ParamList, ParamSet, StatusText,
 };
@@ -217,9 +217,10 @@ fn job_error(e: JobError) -> Answer {
 /// The status an exchange's failure maps to: refused 422, no answer 504, else 502.
 fn link_error(e: &GcsError) -> StatusCode {
     match e {
-        GcsError::Refused { .. } | GcsError::ParamRefused { .. } => {
-            StatusCode::UNPROCESSABLE_ENTITY
-        }
+        GcsError::Refused { .. }
+        | GcsError::ParamRefused { .. }
+        | GcsError::CommandRefused { .. }
+        | GcsError::FtpRefused { .. } => StatusCode::UNPROCESSABLE_ENTITY,
         GcsError::NoAnswer { .. } => StatusCode::GATEWAY_TIMEOUT,
         GcsError::Protocol(_) => StatusCode::BAD_GATEWAY,
     }
@@ -413,7 +414,7 @@ pub async fn set_param(
         }) => Answer(
             StatusCode::UNPROCESSABLE_ENTITY,
             json!({"ok": false, "name": req.name, "kept": current,
-                "reason": with_texts(&reason, &outcome.texts, signing)}),
+                "reason": with_texts(reason.as_deref().unwrap_or("refused without a reason"), &outcome.texts, signing)}),
         ),
         Err(e) => fail(link_error(&e), e.to_string()),
     }
@@ -500,6 +501,15 @@ pub async fn command(
         Err(GcsError::Refused { what: w, reason }) => Answer(
             StatusCode::UNPROCESSABLE_ENTITY,
             json!({"ok": false, "reason": with_texts(&format!("{w} refused: {reason}"), &outcome.texts, st.shared.signing)}),
+        ),
+        // The vehicle's reason when it gave one, else the ACK's result.
+        Err(GcsError::CommandRefused {
+            what: w,
+            result,
+            reason,
+        }) => Answer(
+            StatusCode::UNPROCESSABLE_ENTITY,
+            json!({"ok": false, "reason": with_texts(&format!("{w} refused: {}", reason.unwrap_or_else(|| format!("{result:?}"))), &outcome.texts, st.shared.signing)}),
         ),
         Err(e) => fail(link_error(&e), format!("{what}: {e}")),
     }
@@ -678,6 +688,9 @@ pub async fn upload(
                 GcsError::Refused { reason, .. } => {
                     with_texts(reason, &outcome.texts, st.shared.signing)
                 }
+                GcsError::FtpRefused { .. } => {
+                    with_texts(&e.to_string(), &outcome.texts, st.shared.signing)
+                }
                 e => e.to_string(),
             };
             Answer(link_error(&e), json!({"ok": false, "reason": reason}))
@@ -695,7 +708,10 @@ pub async fn read_vehicle_mission(app: &Arc<App>) -> Result<VehicleMission, Answ
         .map_err(job_error)?;
     let text = match outcome.result {
         Ok(bytes) => Some(String::from_utf8_lossy(&bytes).into_owned()),
-        Err(GcsError::Refused { reason, .. }) if reason.contains("NotFound") => None,
+        Err(GcsError::FtpRefused {
+            code: FtpError::FileNotFound,
+            ..
+        }) => None,
         Err(e) => return Err(fail(link_error(&e), e.to_string())),
     };
     let name = text.as_deref().and_then(|t| {

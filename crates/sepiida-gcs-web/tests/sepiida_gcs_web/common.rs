@@ -17,7 +17,7 @@ use sepiida_gcs_web::guard::Access;
 use sepiida_gcs_web::logs::LogStore;
 use sepiida_gcs_web::station::{self, LinkConfig};
 use sepiida_gcs_web::{loopback_hosts, router};
-use sepiida_link::{MemoryFiles, Retry, VehicleConfig, VehicleLink};
+use sepiida_link::{GliderMode, MemoryFiles, Retry, VehicleConfig, VehicleLink};
 use sepiida_model::{PAPER_VEHICLE_TOML, Vehicle};
 use sepiida_sim::sitl::{Sitl, SitlConfig};
 use tower::ServiceExt;
@@ -134,6 +134,7 @@ impl FakeVehicle {
             let mut files = MemoryFiles::new();
             let mut peer: Option<SocketAddr> = None;
             let mut out = Vec::new();
+            let mut streamed = Vec::new();
             let mut buf = [0u8; 2048];
             let started = Instant::now();
             let mut next = 0.0;
@@ -146,8 +147,13 @@ impl FakeVehicle {
                 if now >= next {
                     next += 0.02;
                     let (rec, _) = sitl.step().unwrap();
-                    link.telemetry(now, &rec, &mut out);
+                    let mode = GliderMode::of(sitl.flight_software().mode());
+                    link.telemetry(now, mode, &rec, &mut out);
                 }
+                // Lists and downloads are streams, sent as their budget allows; one peer
+                // here, so every frame goes to it.
+                link.poll(now, sitl.flight_software(), &mut files, &mut streamed);
+                out.extend(streamed.drain(..).map(|((), frame)| frame));
                 if let Some(p) = peer {
                     for d in out.drain(..) {
                         let _ = socket.send_to(&d, p);

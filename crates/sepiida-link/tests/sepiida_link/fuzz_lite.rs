@@ -3,7 +3,7 @@
 //! mutated mission texts through the upload validator. The property is "no panic, bounded
 //! buffer"; the cargo-fuzz targets in `fuzz/` search the same code without a bound.
 
-mod common;
+use super::common;
 
 use sepiida_link::frame::MAX_FRAME_LEN;
 use sepiida_link::mapping::chars;
@@ -157,11 +157,15 @@ fn two_hundred_thousand_frames_through_the_vehicle_link() {
         let mut files = MemoryFiles::new();
         files.insert("/logs/a.mcap", vec![7; 1000]);
         let mut out = Vec::new();
+        let mut streamed = Vec::new();
         let mut stream = Decoder::default();
         let mut frames = Vec::new();
         for i in 0..100_000 {
             let f = mutate(&mut rng, &corpus);
             link.receive(i as f64 * 1e-3, &f, &mut fsw, &mut files, &mut out);
+            // Whatever streams the mutations started run too.
+            link.poll(i as f64 * 1e-3, &fsw, &mut files, &mut streamed);
+            streamed.clear();
             // The same bytes as a stream, split anywhere.
             let cut = rng.below(f.len() + 1);
             stream.push(&f[..cut], 0.0, None, &mut frames);
@@ -187,9 +191,9 @@ fn two_hundred_thousand_frames_through_the_vehicle_link() {
 fn twenty_thousand_mutated_missions_through_the_validator() {
     let seeds = [
         common::HOLD_MISSION,
-        include_str!("../../../missions/yo-2-8m.toml"),
-        include_str!("../../../missions/dive-and-surface.toml"),
-        include_str!("../../../missions/pitch-sine-pid.toml"),
+        include_str!("../../../../missions/yo-2-8m.toml"),
+        include_str!("../../../../missions/dive-and-surface.toml"),
+        include_str!("../../../../missions/pitch-sine-pid.toml"),
     ];
     let fsw = common::fsw();
     for s in seeds {

@@ -1,7 +1,7 @@
 //! COMMAND_LONG and COMMAND_ACK: start, stop, abort, set mode, message requests, and the
 //! refusals with their reasons.
 
-mod common;
+use super::common;
 
 use common::{Bench, HOLD_MISSION};
 use sepiida_fsw::{Mission, Mode};
@@ -16,6 +16,12 @@ fn load(b: &mut Bench) {
 fn refused(e: GcsError) -> String {
     match e {
         GcsError::Refused { reason, .. } => reason,
+        GcsError::CommandRefused {
+            result,
+            reason: Some(r),
+            ..
+        } => format!("{result:?}: {r}"),
+        GcsError::CommandRefused { result, .. } => format!("{result:?}"),
         other => panic!("not a refusal: {other}"),
     }
 }
