@@ -256,6 +256,7 @@ pub fn fit<M: ResidualModel>(
             model,
             x,
             r: r0,
+            at: Vec::new(),
             jac: DMatrix::zeros(m, free.len()),
             steps: vec![0.0; free.len()],
             failure: None,
@@ -443,6 +444,8 @@ struct Inner<'a, M> {
     model: &'a mut M,
     x: Vec<f64>,
     r: Vec<f64>,
+    /// The parameters `r` belongs to (empty when none).
+    at: Vec<f64>,
     jac: DMatrix<f64>,
     steps: Vec<f64>,
     failure: Option<ModelError>,
@@ -487,15 +490,17 @@ impl<M: ResidualModel> LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_, M> {
             model,
             x,
             r,
+            at,
             failure,
             ..
         } = inner;
         match model.residuals(x, r) {
-            Ok(()) => Some(DVector::from_iterator(
-                r.len(),
-                r.iter().zip(self.sqrt_w).map(|(r, s)| r * s),
-            )),
+            Ok(()) => Some({
+                at.clone_from(x);
+                DVector::from_iterator(r.len(), r.iter().zip(self.sqrt_w).map(|(r, s)| r * s))
+            }),
             Err(e) => {
+                at.clear();
                 *failure = Some(e);
                 None
             }
@@ -510,6 +515,7 @@ impl<M: ResidualModel> LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_, M> {
             model,
             x,
             r,
+            at,
             jac,
             steps,
             failure,
@@ -517,11 +523,14 @@ impl<M: ResidualModel> LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_, M> {
         for (k, &j) in self.free.iter().enumerate() {
             steps[k] = step_for(&self.parameters[j], x[j]);
         }
-        // The crate computes residuals and the Jacobian at the same point, but does not
-        // promise it, so the residuals are recomputed here.
-        let result = model
-            .residuals(x, r)
-            .and_then(|()| model.jacobian(x, self.free, steps, r, jac));
+        // The crate asks for the Jacobian where it last computed residuals; those are reused
+        // when the point is the same (checked, since the crate does not promise it).
+        let result = if *at == *x {
+            Ok(())
+        } else {
+            model.residuals(x, r)
+        }
+        .and_then(|()| model.jacobian(x, self.free, steps, r, jac));
         if let Err(e) = result {
             *failure = Some(e);
             return None;

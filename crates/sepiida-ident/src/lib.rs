@@ -43,6 +43,7 @@
 
 pub mod error;
 pub mod fit;
+pub mod glider;
 pub mod model;
 pub mod param;
 

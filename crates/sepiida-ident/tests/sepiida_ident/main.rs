@@ -4,3 +4,4 @@
 
 mod common;
 mod core_lm;
+mod glider_synthetic;
