@@ -46,6 +46,7 @@ pub mod fit;
 pub mod glider;
 pub mod model;
 pub mod param;
+pub mod vehicle;
 
 pub use error::{FitError, ModelError};
 pub use fit::{

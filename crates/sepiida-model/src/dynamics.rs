@@ -166,11 +166,12 @@ impl Plant {
         y
     }
 
-    /// Servo rate of the movable mass: first-order approach, rate-limited (model spec §5).
+    /// Servo rate of the movable mass: first-order approach, rate-limited (model spec §5), to
+    /// the command or the end stop, whichever is nearer the aft end.
     fn mass_rate(&self, r_m: f64) -> f64 {
         let s = &self.vehicle.movable;
-        ((self.commands.mass_position_m - r_m) / s.time_constant_s)
-            .clamp(-s.max_speed_m_s, s.max_speed_m_s)
+        let target = self.commands.mass_position_m.min(s.end_stop_m);
+        ((target - r_m) / s.time_constant_s).clamp(-s.max_speed_m_s, s.max_speed_m_s)
     }
 
     /// Pump rate: first-order approach to the commanded volume, flow-limited.

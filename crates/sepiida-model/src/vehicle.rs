@@ -53,6 +53,9 @@ pub struct MovableMassSpec {
     pub max_speed_m_s: f64,
     /// Time constant of the first-order approach to the command (s).
     pub time_constant_s: f64,
+    /// End stop (m): the farthest forward stroke position the mass reaches, ≤ the stroke; a
+    /// command beyond it leaves the mass there (the paper's Fig. 16 tops out near 8 cm).
+    pub end_stop_m: f64,
 }
 
 impl MovableMassSpec {
@@ -313,6 +316,7 @@ struct MovableMassSection {
     z_offset_cm: f64,
     max_speed_cm_s: f64,
     time_constant_s: f64,
+    end_stop_cm: f64,
 }
 
 #[derive(Debug, Deserialize)]
@@ -583,6 +587,13 @@ impl VehicleFile {
             Closed(60.0),
             "s",
         )?;
+        check(
+            "movable_mass.end_stop_cm",
+            mm.end_stop_cm,
+            Open(0.0),
+            Closed(mm.stroke_cm),
+            "cm (within movable_mass.stroke_cm)",
+        )?;
 
         let b = &self.ballast;
         let hull_cm3 = 0.25 * std::f64::consts::PI * h.diameter_m.powi(2) * h.length_m / CM3;
@@ -734,6 +745,7 @@ impl VehicleFile {
                 z_offset_m: mm.z_offset_cm * CM,
                 max_speed_m_s: mm.max_speed_cm_s * CM,
                 time_constant_s: mm.time_constant_s,
+                end_stop_m: mm.end_stop_cm * CM,
             },
             bladder: BladderSpec {
                 capacity_m3: b.capacity_cm3 * CM3,

@@ -531,7 +531,7 @@ impl Sitl {
         // Actuate, through the faults.
         let mut cmd = self.plant.commands();
         if let Some(r) = mass.command {
-            cmd.mass_position_m = r.clamp(0.0, v.movable.stroke_m);
+            cmd.mass_position_m = self.actuator_target(r);
             self.last_mass_command = cmd.mass_position_m;
         }
         if self.active(Fault::MassStall) {
@@ -567,6 +567,26 @@ impl Sitl {
 
         self.cycles += 1;
         Ok((record, truth))
+    }
+
+    /// Where the actuator drives the mass for a commanded stroke position. The flight
+    /// software commands a position; the driver turns it into a PWM count with the vehicle
+    /// file's calibration (eq. 29: the believed `stroke_cm`/`pwm_max`), and the actuator goes
+    /// where that count takes it on the plant's own calibration. The two are the same unless
+    /// the plant was given another vehicle file than the flight software (then the count is
+    /// the link between them, as on the hardware); the plant's end stop acts in its servo.
+    fn actuator_target(&self, r_m: f64) -> f64 {
+        let plant = &self.cfg.vehicle.movable;
+        match &self.cfg.controller_vehicle {
+            Some(believed)
+                if (believed.movable.stroke_m, believed.movable.pwm_max)
+                    != (plant.stroke_m, plant.pwm_max) =>
+            {
+                let pwm = believed.movable.pwm_for_position(r_m);
+                plant.position_for_pwm(pwm).0
+            }
+            _ => r_m.clamp(0.0, plant.stroke_m),
+        }
     }
 
     /// A floating vehicle stays at the surface: the model has no free surface, so at z < 0

@@ -55,6 +55,12 @@ pub struct SitlArgs {
     /// Vehicle file (TOML). Without it, the built-in paper vehicle (vehicles/sepiida.toml).
     #[arg(long, value_name = "FILE")]
     vehicle: Option<PathBuf>,
+    /// Fly a plant built from this vehicle file instead, while the flight software keeps the
+    /// --vehicle file: the vehicle is not what its file says (identification and robustness
+    /// tests). The PWM count links the two: a command leaves the flight software as a count
+    /// on the --vehicle calibration and moves the mass by the plant's.
+    #[arg(long, value_name = "FILE")]
+    plant: Option<PathBuf>,
     /// Parameter file (TOML, `NAME = value` lines; `sepiida params list` shows them all).
     /// Without it, every parameter has its default.
     #[arg(long, value_name = "FILE")]
@@ -89,6 +95,10 @@ pub fn run(a: SitlArgs) -> Result<ExitCode, Failure> {
     let (vehicle, vehicle_origin) = load_vehicle(a.vehicle.as_deref())?;
     let (params, params_origin) = setup::load_params(a.params.as_deref(), &a.param)?;
     let mission = setup::load_mission(&a.mission, &vehicle, &params)?;
+    let plant = match &a.plant {
+        Some(path) => Some(load_vehicle(Some(path))?),
+        None => None,
+    };
 
     // The mission name is validated to letters, digits, '-' and '_': a safe folder name.
     let out_dir = a
@@ -109,13 +119,17 @@ pub fn run(a: SitlArgs) -> Result<ExitCode, Failure> {
         .run_failed()?;
 
     let mut cfg = SitlConfig::new(vehicle.clone(), mission.clone(), params.clone());
+    if let Some(plant) = &plant {
+        cfg.vehicle = plant.0.clone();
+        cfg.controller_vehicle = Some(vehicle.clone());
+    }
     cfg.faults = a.inject.clone();
     cfg.seed = a.seed;
     let time_cap_s = cfg.max_duration_s;
     let period_s = 1.0 / params.values().loop_hz;
 
     let faults: Vec<String> = a.inject.iter().map(summary::fault_text).collect();
-    let extra = BTreeMap::from([
+    let mut extra = BTreeMap::from([
         ("mission".to_string(), mission.name.clone()),
         ("mission_file".to_string(), a.mission.display().to_string()),
         ("vehicle_file".to_string(), vehicle_origin.to_string()),
@@ -127,6 +141,9 @@ pub fn run(a: SitlArgs) -> Result<ExitCode, Failure> {
             if a.realtime { "realtime" } else { "lockstep" }.to_string(),
         ),
     ]);
+    if let Some((_, origin)) = &plant {
+        extra.insert("plant_file".to_string(), origin.to_string());
+    }
     // The log is opened before the run, so that a run that is killed still leaves
     // everything up to its last second.
     let mut log =
@@ -233,7 +250,10 @@ pub fn run(a: SitlArgs) -> Result<ExitCode, Failure> {
         mission: &mission,
         mission_origin: &mission_origin,
         vehicle: &vehicle.name,
-        vehicle_origin: &vehicle_origin.0,
+        vehicle_origin: &match &plant {
+            Some((_, origin)) => format!("{} (plant: {})", vehicle_origin.0, origin.0),
+            None => vehicle_origin.0.clone(),
+        },
         params_origin: &params_origin,
         faults: &a.inject,
         seed: a.seed,
