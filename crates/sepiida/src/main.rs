@@ -8,6 +8,7 @@
 mod failure;
 mod gcs;
 mod hull;
+mod ident;
 mod inputs;
 mod output;
 mod scenarios;
@@ -96,6 +97,10 @@ enum Command {
     /// vehicle running `sepiida fly`, over MAVLink.
     #[command(after_help = gcs::EXIT_STATUS_HELP)]
     Gcs(gcs::GcsArgs),
+    /// Identification: fit model parameters to logged data (`ident glider`: a flight model
+    /// to Slocum or Seaglider dives), with standard errors, correlations and residual plots.
+    #[command(after_help = EXIT_STATUS_HELP)]
+    Ident(ident::IdentArgs),
 }
 
 #[derive(Debug, Args)]
@@ -151,6 +156,7 @@ fn main() -> ExitCode {
         Command::Mission(a) => sitl::mission_cmd::run(a),
         Command::Fly(a) => sepiida_onboard::run(a),
         Command::Gcs(a) => gcs::run(a),
+        Command::Ident(a) => ident::run(a),
     };
     failure::report_exit(result)
 }

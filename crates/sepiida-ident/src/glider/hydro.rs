@@ -16,8 +16,8 @@
 //!   h(x) = f c_0 q^s + c_2 k² x² − c_L k x tan(|θ| + x) = 0,   x = |α| ∈ (0, π/2 − |θ|)
 //!
 //! (the drag-to-lift ratio equals tan|ξ|; the smallest root is the low-α, fast branch).
-//! For s ≠ 0 the root depends on q, and q on the root (q = |F_B| cos|ξ| / (A c_L X)): a
-//! fixed-point iteration in ln q, accelerated with the known slope −s of the map.
+//! For s ≠ 0 the parasitic term depends on q; q is eliminated through the lift balance,
+//! q = |F_B| cos|ξ| / (A c_L X), which leaves one equation in x of the same shape.
 
 /// Lift/drag coefficients for one parameter vector.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -87,17 +87,14 @@ impl Hydro {
         }
         let bf = fb.abs();
         let c0 = f * self.c0;
-        let (x, q) = if self.s == 0.0 {
-            let Some(x) = self.root(th, c0) else {
-                return Glide::NONE;
-            };
+        let Some(x) = self.root(th, bf, c0) else {
+            return Glide::NONE;
+        };
+        let q = if self.s == 0.0 {
             let cd = c0 + self.c2 * (self.k * x).powi(2);
-            (x, bf * (th + x).sin() / (self.area * cd))
+            bf * (th + x).sin() / (self.area * cd)
         } else {
-            let Some(sol) = self.steady_q(th, bf, c0) else {
-                return Glide::NONE;
-            };
-            sol
+            self.q_from_lift(th, bf, x)
         };
         let speed = (2.0 * q / rho).max(0.0).sqrt();
         let sign = pitch.signum();
@@ -109,42 +106,54 @@ impl Hydro {
         }
     }
 
-    /// Seaglider form: solve for (x, q) together.
-    fn steady_q(&self, th: f64, bf: f64, c0: f64) -> Option<(f64, f64)> {
-        // Start from the speed a glide at α = 2° would need.
-        let x0 = 2f64.to_radians();
-        let mut lnq = (bf * (th + x0).cos() / (self.area * self.cl * self.k * x0)).ln();
-        let slope = -self.s; // d ln q_next / d ln q for small α
-        for _ in 0..100 {
-            let q = lnq.exp();
-            let x = self.root(th, c0 * q.powf(self.s))?;
-            let q_next = bf * (th + x).cos() / (self.area * self.cl * self.k * x);
-            let d = q_next.ln() - lnq;
-            if d.abs() < 1e-13 {
-                return Some((x, q_next));
-            }
-            // Accelerated step: the fixed point of a map with slope `slope`.
-            lnq += d / (1.0 - slope).max(0.1);
-        }
-        None
+    /// q from the lift balance, A q c_L k x = |F_B| cos(θ + x).
+    fn q_from_lift(&self, th: f64, bf: f64, x: f64) -> f64 {
+        bf * (th + x).cos() / (self.area * self.cl * self.k * x)
     }
 
-    /// Smallest root x of h(x) = c0 + c2 k² x² − c_L k x tan(θ + x) in (0, π/2 − θ).
-    fn root(&self, th: f64, c0: f64) -> Option<f64> {
-        let (k, cl, c2) = (self.k, self.cl, self.c2);
+    /// Smallest root x ∈ (0, π/2 − θ) of
+    /// h(x) = c0 q(x)^s + c2 k² x² − c_L k x tan(θ + x), with q(x) from the lift balance
+    /// (for s = 0 the parasitic term is the constant c0). h > 0 just above 0 (the parasitic
+    /// drag dominates: c0 for s = 0, ∝ x^(−s) for s < 0) and h → −∞ at the top.
+    fn root(&self, th: f64, bf: f64, c0: f64) -> Option<f64> {
+        let (k, cl, c2, s) = (self.k, self.cl, self.c2, self.s);
         if cl.is_nan() || cl <= 0.0 || c0.is_nan() || c0 <= 0.0 {
             return None;
         }
-        let h = |x: f64| c0 + c2 * k * k * x * x - cl * k * x * (th + x).tan();
+        let parasitic = |x: f64| {
+            if s == 0.0 {
+                c0
+            } else {
+                c0 * self.q_from_lift(th, bf, x).powf(s)
+            }
+        };
+        let h = |x: f64| parasitic(x) + c2 * k * k * x * x - cl * k * x * (th + x).tan();
         let dh = |x: f64| {
             let t = (th + x).tan();
-            2.0 * c2 * k * k * x - cl * k * (t + x * (1.0 + t * t))
+            // d/dx of c0 q^s: s c0 q^s (q'/q), q'/q = −tan(θ + x) − 1/x.
+            let dpar = if s == 0.0 {
+                0.0
+            } else {
+                s * parasitic(x) * (-t - 1.0 / x)
+            };
+            dpar + 2.0 * c2 * k * k * x - cl * k * (t + x * (1.0 + t * t))
         };
         let top = std::f64::consts::FRAC_PI_2 - th;
-        // Bracket: march from 0 until h < 0, in steps that start near the first-order
-        // estimate c0 / (c_L k tan θ) (h(0) = c0 > 0 and h → −∞ at the top).
-        let first = c0 / (cl * k * th.tan().max(1e-6));
-        let step = first.clamp(1e-4, 0.02);
+        // First-order estimate of the root (small x, c2 neglected): for s = 0,
+        // x = c0 / (c_L k tan θ); for s < 0, x^(1+s) = c0 q1^s / (c_L k tan θ) with
+        // q1 = |F_B| cos θ / (A c_L k).
+        let tan_th = th.tan().max(1e-6);
+        let first = if s == 0.0 {
+            c0 / (cl * k * tan_th)
+        } else {
+            let q1 = bf * th.cos() / (self.area * cl * k);
+            (c0 * q1.powf(s) / (cl * k * tan_th)).powf(1.0 / (1.0 + s))
+        };
+        if !first.is_finite() {
+            return None;
+        }
+        // Bracket: march from 0 in steps of a fraction of that estimate until h < 0.
+        let step = (0.5 * first).clamp(1e-5, 0.05);
         let mut lo = 0.0;
         let mut hi = step;
         loop {
@@ -162,7 +171,11 @@ impl Hydro {
             hi += step;
         }
         // Safeguarded Newton inside [lo, hi] (h(lo) > 0 > h(hi)).
-        let mut x = 0.5 * (lo + hi);
+        let mut x = if first > lo && first < hi {
+            first
+        } else {
+            0.5 * (lo + hi)
+        };
         for _ in 0..100 {
             let hx = h(x);
             if hx > 0.0 {
@@ -175,7 +188,7 @@ impl Hydro {
             if !(next > lo && next < hi) {
                 next = 0.5 * (lo + hi);
             }
-            if (next - x).abs() <= 1e-15 * x.max(1e-12) || hi - lo <= 1e-15 {
+            if (next - x).abs() <= 1e-15 * x.max(1e-12) || hi - lo <= 1e-15 * hi {
                 return Some(next);
             }
             x = next;

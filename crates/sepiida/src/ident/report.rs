@@ -1,0 +1,560 @@
+//! The report of a glider fit: the printed tables (also summary.txt), series.csv and the
+//! residual figures.
+
+use std::fmt::Write as _;
+use std::fs;
+use std::path::Path;
+
+use anyhow::Context;
+use sepiida_ident::glider::{GliderConfig, GliderModel, ModelKind, Prediction, Stats};
+use sepiida_ident::{BoundSide, FitReport, Termination};
+use sepiida_report::{Figure, Line, Panel, TimeTable, render_png, render_svg};
+
+use super::GliderArgs;
+use super::load::{Loaded, Source};
+use crate::failure::{Classify, Failure};
+use crate::output::write_csv;
+
+/// Everything a report needs.
+pub struct Run<'a> {
+    pub args: &'a GliderArgs,
+    pub loaded: &'a Loaded,
+    pub config: &'a GliderConfig,
+    pub model: &'a GliderModel,
+    pub fitted: &'a FitReport,
+    pub predictions: &'a [Prediction],
+    pub fit_flags: &'a [Vec<bool>],
+    pub score_flags: &'a [Vec<bool>],
+    pub fit_stats: Stats,
+    pub score_stats: Stats,
+    /// Whether the score is on held-out samples.
+    pub held_out: bool,
+    pub cut_time: Option<f64>,
+    pub fit_seconds: f64,
+    pub dmin: f64,
+    pub dmax: f64,
+    pub smin: f64,
+    pub smax: f64,
+}
+
+/// A number in a short, readable form: fixed for ordinary magnitudes, scientific otherwise.
+fn num(v: f64) -> String {
+    if v == 0.0 {
+        "0".into()
+    } else if !v.is_finite() {
+        format!("{v}")
+    } else if (1e-3..1e5).contains(&v.abs()) {
+        let digits = (5 - v.abs().log10().floor() as i32).clamp(0, 7) as usize;
+        format!("{v:.digits$}")
+    } else {
+        format!("{v:.4e}")
+    }
+}
+
+fn bound(v: f64) -> String {
+    if v.is_finite() { num(v) } else { "–".into() }
+}
+
+fn window(lo: f64, hi: f64) -> String {
+    // Shortest form that reads back the same number (10, 2.5, …).
+    let side = |v: f64| {
+        if v.is_finite() {
+            format!("{v}")
+        } else {
+            String::new()
+        }
+    };
+    format!("{}..{} m", side(lo), side(hi))
+}
+
+/// The printed report.
+pub fn text(r: &Run) -> String {
+    let mut s = String::new();
+    let f = r.fitted;
+    let kind = r.config.kind.name();
+    let _ = writeln!(
+        s,
+        "sepiida ident glider: {} model, {}",
+        kind,
+        r.config.family.name()
+    );
+    for (k, label) in r.loaded.labels.iter().enumerate() {
+        let n: usize = r
+            .loaded
+            .series
+            .iter()
+            .zip(&r.loaded.origin)
+            .filter(|(_, o)| **o == k)
+            .map(|(s, _)| s.len())
+            .sum();
+        let _ = writeln!(
+            s,
+            "  data: {label}: {n} samples ({} dropped for a missing field)",
+            r.loaded.dropped[k]
+        );
+    }
+    let _ = writeln!(
+        s,
+        "  fitted samples: depth {}{}{}; measured w = −dP/dt / (ρ0 g), ρ0 = {} kg/m³",
+        window(r.dmin, r.dmax),
+        if r.args.min_pitch_deg > 0.0 {
+            format!(", |pitch| ≥ {}°", num(r.args.min_pitch_deg))
+        } else {
+            String::new()
+        },
+        if r.args.pump_guard_s > 0.0 {
+            format!(
+                ", none while pumping or {} s after",
+                num(r.args.pump_guard_s)
+            )
+        } else {
+            String::new()
+        },
+        num(r.config.rho0_kg_m3)
+    );
+    if let Some(cut) = r.cut_time {
+        let t0 = r.model.time_s(0)[0];
+        let which = match r.args.fit_half {
+            Some(super::Half::Second) => "after",
+            _ => "before",
+        };
+        let _ = writeln!(
+            s,
+            "  split: fitted on samples {which} t0 + {:.0} s; scored on the other part, depth {}",
+            cut - t0,
+            window(r.smin, r.smax)
+        );
+    }
+    if r.config.kind == ModelKind::Dynamic {
+        let _ = writeln!(
+            s,
+            "  dynamic: added mass k1 = {}, k2 = {} (fractions of the mass), RK4 with steps ≤ {} s{}",
+            num(r.config.added_mass_axial),
+            num(r.config.added_mass_normal),
+            num(r.config.max_step_s),
+            if r.config.momentum_form {
+                ", momentum form (M v̇ = F − Ṁ v)"
+            } else {
+                ""
+            }
+        );
+    }
+    s.push('\n');
+
+    // The parameter table, with the basestation's values beside a Seaglider's.
+    let basestation = r.loaded.basestation.first();
+    let _ = writeln!(
+        s,
+        "{:<20} {:>14} {:>12} {:>9}  {:<7} {:>12} {:>12}{}",
+        "parameter",
+        "value",
+        "±σ",
+        "unit",
+        "status",
+        "lower",
+        "upper",
+        if basestation.is_some() {
+            format!(" {:>14}", "basestation")
+        } else {
+            String::new()
+        }
+    );
+    let ids = r.config.family.parameter_ids();
+    for (p, id) in f.parameters.iter().zip(ids) {
+        let status = match (p.spec.free, p.at_bound) {
+            (false, _) => "fixed",
+            (true, Some(BoundSide::Lower)) => "at low",
+            (true, Some(BoundSide::Upper)) => "at high",
+            (true, None) => "free",
+        };
+        let se = p.std_error.map_or("–".to_string(), num);
+        let base = basestation.map(|b| {
+            use sepiida_ident::glider::ParamId as P;
+            let v = match id {
+                P::MassKg => Some(b.model.mass_kg),
+                P::VolumeM3 => b.volume0_m3,
+                P::HdA => Some(b.model.hd_a),
+                P::HdB => Some(b.model.hd_b),
+                P::HdC => Some(b.model.hd_c),
+                P::CompressPerPa => Some(b.model.abs_compress_per_pa),
+                P::ExpanPerK => Some(b.model.therm_expan_per_k),
+                _ => None,
+            };
+            format!(" {:>14}", v.map_or("–".into(), num))
+        });
+        let _ = writeln!(
+            s,
+            "{:<20} {:>14} {:>12} {:>9}  {:<7} {:>12} {:>12}{}",
+            p.spec.name,
+            num(p.value),
+            se,
+            id.unit(),
+            status,
+            bound(p.spec.lower),
+            bound(p.spec.upper),
+            base.unwrap_or_default()
+        );
+    }
+    if let Some(b) = basestation {
+        let _ = writeln!(
+            s,
+            "  basestation column: the sg_cal_* values stored in {} (volume: volmax + (C_VBD − VBD_MIN)·VBD_CNV − vbdbias)",
+            b.file.display()
+        );
+    }
+
+    // Correlations and the verdict.
+    if let Some(corr) = &f.correlation
+        && f.estimated.len() > 1
+    {
+        s.push_str("\ncorrelation matrix\n");
+        let names: Vec<&str> = f
+            .estimated
+            .iter()
+            .map(|&j| f.parameters[j].spec.name.as_str())
+            .collect();
+        let _ = write!(s, "{:<20}", "");
+        for n in &names {
+            let _ = write!(s, " {:>10}", truncate(n, 10));
+        }
+        s.push('\n');
+        for (a, n) in names.iter().enumerate() {
+            let _ = write!(s, "{:<20}", n);
+            for b in 0..names.len() {
+                let _ = write!(s, " {:>10.3}", corr[(a, b)]);
+            }
+            s.push('\n');
+        }
+    }
+    let c = &f.constraint;
+    let _ = writeln!(
+        s,
+        "\nconstraint: condition number of the scaled JᵀJ {}, largest |correlation| {:.3}{}",
+        if c.condition_number.is_finite() {
+            format!("{:.3e}", c.condition_number)
+        } else {
+            "∞ (singular)".into()
+        },
+        c.max_abs_correlation,
+        c.most_correlated
+            .as_ref()
+            .map_or(String::new(), |(a, b)| format!(" ({a}, {b})"))
+    );
+    let _ = writeln!(s, "verdict: {}", c.verdict.describe());
+
+    // Residuals.
+    let cm = |v: f64| v * 100.0;
+    let _ = writeln!(
+        s,
+        "\nresidual w (model − measured), cm/s: RMS, mean, samples"
+    );
+    let _ = writeln!(
+        s,
+        "  fitted        {:>8.4} {:>8.4} {:>6}",
+        cm(r.fit_stats.rms_m_s),
+        cm(r.fit_stats.mean_m_s),
+        r.fit_stats.n
+    );
+    if r.held_out {
+        let _ = writeln!(
+            s,
+            "  held out      {:>8.4} {:>8.4} {:>6}",
+            cm(r.score_stats.rms_m_s),
+            cm(r.score_stats.mean_m_s),
+            r.score_stats.n
+        );
+    } else {
+        let _ = writeln!(s, "  held out      (no split: use --split or --fit-half)");
+    }
+    if r.loaded.source == Source::Seaglider {
+        // The basestation's own model on the same samples.
+        let stat = |flags: &[Vec<bool>]| {
+            let mut v = Vec::new();
+            for (k, fl) in flags.iter().enumerate() {
+                let base = &r.loaded.basestation[k].vert_speed_m_s;
+                let meas = r.model.measured_w(k);
+                for (i, &on) in fl.iter().enumerate() {
+                    if on && base[i].is_finite() {
+                        v.push(base[i] - meas[i]);
+                    }
+                }
+            }
+            Stats::of(v)
+        };
+        let b = stat(r.fit_flags);
+        let _ = writeln!(
+            s,
+            "  basestation's vert_speed on the fitted samples {:>8.4} {:>8.4} {:>6}",
+            cm(b.rms_m_s),
+            cm(b.mean_m_s),
+            b.n
+        );
+        if r.held_out {
+            let b = stat(r.score_flags);
+            let _ = writeln!(
+                s,
+                "  basestation's vert_speed on the held-out samples {:>8.4} {:>8.4} {:>6}",
+                cm(b.rms_m_s),
+                cm(b.mean_m_s),
+                b.n
+            );
+        }
+    }
+    let _ = writeln!(
+        s,
+        "\nfit: {} residual evaluations, {}, {:.3} s wall; σ = {:.4} cm/s over {} degrees of freedom",
+        f.evaluations,
+        match &f.termination {
+            Termination::Converged => "converged".to_string(),
+            Termination::MaxEvaluations => "stopped at the evaluation limit".to_string(),
+            Termination::Failed(why) => format!("stopped: {why}"),
+        },
+        r.fit_seconds,
+        f.sigma * 100.0,
+        f.degrees_of_freedom
+    );
+    s
+}
+
+fn truncate(s: &str, n: usize) -> String {
+    s.chars().take(n).collect()
+}
+
+/// Prints the report and writes the files.
+pub fn write(r: &Run, out: &Path) -> Result<(), Failure> {
+    fs::create_dir_all(out)
+        .with_context(|| format!("cannot create the output folder {}", out.display()))
+        .run_failed()?;
+    let mut report = text(r);
+    let mut files = Vec::new();
+
+    // One table for every series, in time order, NaN rows between series.
+    let t0 = r.model.time_s(0)[0];
+    let mut time = Vec::new();
+    let mut cols: Vec<Vec<f64>> = vec![Vec::new(); 13];
+    for s in 0..r.model.series_count() {
+        if s > 0 {
+            time.push(f64::NAN);
+            for c in cols.iter_mut() {
+                c.push(f64::NAN);
+            }
+        }
+        let series = &r.loaded.series[s];
+        let pred = &r.predictions[s];
+        let meas = r.model.measured_w(s);
+        let depth = r.model.depth_m(s);
+        for i in 0..series.len() {
+            let res = pred.w_m_s[i] - meas[i];
+            time.push(series.time_s[i] - t0);
+            let fit = r.fit_flags[s][i];
+            let score = r.score_flags[s][i] && r.held_out;
+            let row = [
+                s as f64,
+                depth[i],
+                series.pitch_rad[i].to_degrees(),
+                series.buoyancy_change_m3[i] * 1e6,
+                series.density_kg_m3[i],
+                meas[i] * 100.0,
+                pred.w_m_s[i] * 100.0,
+                res * 100.0,
+                pred.speed_m_s[i] * 100.0,
+                pred.alpha_rad[i].to_degrees(),
+                f64::from(u8::from(fit)),
+                if fit { res * 100.0 } else { f64::NAN },
+                if score { res * 100.0 } else { f64::NAN },
+            ];
+            for (c, v) in cols.iter_mut().zip(row) {
+                c.push(v);
+            }
+        }
+    }
+    let names: [(&str, &str); 13] = [
+        ("series", ""),
+        ("depth", "m"),
+        ("pitch", "deg"),
+        ("buoyancy_change", "cm3"),
+        ("density", "kg/m3"),
+        ("w_measured", "cm/s"),
+        ("w_model", "cm/s"),
+        ("residual", "cm/s"),
+        ("speed_model", "cm/s"),
+        ("alpha_model", "deg"),
+        ("in_fit", ""),
+        ("residual_fitted", "cm/s"),
+        ("residual_held_out", "cm/s"),
+    ];
+    let mut table = TimeTable::new(time);
+    for ((name, unit), values) in names.iter().zip(cols) {
+        table.push_column(*name, *unit, values).run_failed()?;
+    }
+    // The CSV holds the samples only (no separator rows), with absolute time.
+    let mut csv = TimeTable::new(
+        (0..r.model.series_count())
+            .flat_map(|s| r.model.time_s(s).to_vec())
+            .collect(),
+    );
+    for c in &table.columns {
+        let values = c
+            .values
+            .iter()
+            .zip(&table.time_s)
+            .filter(|(_, t)| t.is_finite())
+            .map(|(v, _)| *v)
+            .collect();
+        csv.push_column(c.name.clone(), c.unit.clone(), values)
+            .run_failed()?;
+    }
+    let csv_path = out.join("series.csv");
+    write_csv(&csv, &csv_path).run_failed()?;
+    files.push(csv_path);
+
+    if !r.args.no_plots {
+        let fig = Figure {
+            title: format!(
+                "{} model: measured and modelled vertical velocity",
+                r.config.kind.name()
+            ),
+            x_label: "time since the first sample (s)".into(),
+            panels: vec![
+                Panel::new(
+                    "w (cm/s, up)",
+                    vec![
+                        Line::solid("w_measured", "measured −dP/dt/(ρ0 g)"),
+                        Line::solid("w_model", "model"),
+                    ],
+                ),
+                Panel::new(
+                    "residual (cm/s)",
+                    if r.held_out {
+                        vec![
+                            Line::solid("residual_fitted", "fitted samples"),
+                            Line::solid("residual_held_out", "held-out samples"),
+                        ]
+                    } else {
+                        vec![Line::solid("residual_fitted", "fitted samples")]
+                    },
+                ),
+                Panel::new("depth (m)", vec![Line::solid("depth", "depth")]).y_increasing_down(),
+            ],
+        };
+        for ext in ["png", "svg"] {
+            let p = out.join(format!("w.{ext}"));
+            if ext == "png" {
+                render_png(&table, &fig, &p).run_failed()?;
+            } else {
+                render_svg(&table, &fig, &p).run_failed()?;
+            }
+            files.push(p);
+        }
+        // Residual against depth: mean and RMS in 1 m bins, fitted and held-out samples.
+        let depth_table = depth_bins(r)?;
+        let mut panels = vec![Panel::new(
+            "mean residual (cm/s)",
+            if r.held_out {
+                vec![
+                    Line::solid("mean_fitted", "fitted samples"),
+                    Line::solid("mean_held_out", "held-out samples"),
+                ]
+            } else {
+                vec![Line::solid("mean_fitted", "fitted samples")]
+            },
+        )];
+        panels.push(Panel::new(
+            "RMS residual (cm/s)",
+            if r.held_out {
+                vec![
+                    Line::solid("rms_fitted", "fitted samples"),
+                    Line::solid("rms_held_out", "held-out samples"),
+                ]
+            } else {
+                vec![Line::solid("rms_fitted", "fitted samples")]
+            },
+        ));
+        let fig = Figure {
+            title: format!(
+                "{} model: residual against depth (1 m bins)",
+                r.config.kind.name()
+            ),
+            x_label: "depth (m)".into(),
+            panels,
+        };
+        for ext in ["png", "svg"] {
+            let p = out.join(format!("residual_depth.{ext}"));
+            if ext == "png" {
+                render_png(&depth_table, &fig, &p).run_failed()?;
+            } else {
+                render_svg(&depth_table, &fig, &p).run_failed()?;
+            }
+            files.push(p);
+        }
+    }
+    let summary = out.join("summary.txt");
+    files.push(summary.clone());
+    report.push_str("\nfiles written:\n");
+    for f in &files {
+        let _ = writeln!(report, "  {}", f.display());
+    }
+    fs::write(&summary, &report)
+        .with_context(|| format!("cannot write {}", summary.display()))
+        .run_failed()?;
+    print!("{report}");
+    Ok(())
+}
+
+/// Mean and RMS residual per 1 m depth bin, as a table whose "time" axis is depth.
+fn depth_bins(r: &Run) -> Result<TimeTable, Failure> {
+    let mut sums: Vec<[f64; 6]> = Vec::new(); // n, sum, sum² for fitted, then held-out
+    for s in 0..r.model.series_count() {
+        let depth = r.model.depth_m(s);
+        let meas = r.model.measured_w(s);
+        for (i, d) in depth.iter().enumerate() {
+            if !d.is_finite() || *d < 0.0 {
+                continue;
+            }
+            let bin = d.floor() as usize;
+            if bin >= 12_000 {
+                continue;
+            }
+            if sums.len() <= bin {
+                sums.resize(bin + 1, [0.0; 6]);
+            }
+            let res = (r.predictions[s].w_m_s[i] - meas[i]) * 100.0;
+            if r.fit_flags[s][i] {
+                sums[bin][0] += 1.0;
+                sums[bin][1] += res;
+                sums[bin][2] += res * res;
+            }
+            if r.held_out && r.score_flags[s][i] {
+                sums[bin][3] += 1.0;
+                sums[bin][4] += res;
+                sums[bin][5] += res * res;
+            }
+        }
+    }
+    if sums.is_empty() {
+        sums.push([0.0; 6]);
+    }
+    let stat = |n: f64, s: f64, s2: f64| {
+        if n > 0.0 {
+            (s / n, (s2 / n).sqrt())
+        } else {
+            (f64::NAN, f64::NAN)
+        }
+    };
+    let mut t = TimeTable::new((0..sums.len()).map(|b| b as f64 + 0.5).collect());
+    let mut cols = vec![Vec::new(); 4];
+    for b in &sums {
+        let (m1, r1) = stat(b[0], b[1], b[2]);
+        let (m2, r2) = stat(b[3], b[4], b[5]);
+        for (c, v) in cols.iter_mut().zip([m1, r1, m2, r2]) {
+            c.push(v);
+        }
+    }
+    for (name, values) in ["mean_fitted", "rms_fitted", "mean_held_out", "rms_held_out"]
+        .iter()
+        .zip(cols)
+    {
+        t.push_column(*name, "cm/s", values).run_failed()?;
+    }
+    Ok(t)
+}
