@@ -203,10 +203,50 @@ fn parse_name(option: &str, name: &str, family: &Family) -> anyhow::Result<Param
     Ok(id)
 }
 
+/// The command line's changes to the parameter list, checked before any file is read.
+#[derive(Debug, Default)]
+struct Overrides {
+    free: Option<Vec<ParamId>>,
+    fix: Vec<(ParamId, f64)>,
+    start: Vec<(ParamId, f64)>,
+    bound: Vec<(ParamId, f64, f64)>,
+}
+
+fn overrides(args: &GliderArgs, family: &Family) -> anyhow::Result<Overrides> {
+    let mut o = Overrides::default();
+    if let Some(free) = &args.free {
+        let mut chosen = Vec::new();
+        for name in free {
+            chosen.push(parse_name("--free", name, family)?);
+        }
+        o.free = Some(chosen);
+    }
+    for text in &args.fix {
+        o.fix.push(parse_assignment("--fix", text, family)?);
+    }
+    for text in &args.start {
+        o.start.push(parse_assignment("--start", text, family)?);
+    }
+    for text in &args.bound {
+        let (name, range) = text
+            .split_once('=')
+            .ok_or_else(|| anyhow!("--bound {text:?}: expected NAME=LO..HI"))?;
+        let id = parse_name("--bound", name, family)?;
+        let (lo, hi) = parse_window("--bound", range)?;
+        o.bound.push((id, lo, hi));
+    }
+    if let Some(free) = &o.free
+        && free.iter().all(|id| o.fix.iter().any(|(f, _)| f == id))
+    {
+        bail!("--free: no free parameter left (name at least one that --fix does not fix)");
+    }
+    Ok(o)
+}
+
 /// The parameter list: defaults for the family, the basestation's values for a Seaglider,
-/// then the command line.
+/// then the command line. Returns it with the parameters whose start the user gave.
 fn parameters(
-    args: &GliderArgs,
+    o: &Overrides,
     family: &Family,
     loaded: &load::Loaded,
 ) -> anyhow::Result<(Vec<Parameter>, Vec<ParamId>)> {
@@ -239,34 +279,23 @@ fn parameters(
             params[idx(ParamId::VolumeM3)].free = true;
         }
     }
-    if let Some(free) = &args.free {
-        let mut chosen = Vec::new();
-        for name in free {
-            chosen.push(parse_name("--free", name, family)?);
-        }
+    if let Some(free) = &o.free {
         for (p, id) in params.iter_mut().zip(ids) {
-            p.free = chosen.contains(id);
+            p.free = free.contains(id);
         }
     }
     let mut explicit_start = Vec::new();
-    for text in &args.fix {
-        let (id, v) = parse_assignment("--fix", text, family)?;
+    for &(id, v) in &o.fix {
         let p = &mut params[idx(id)];
         p.free = false;
         p.value = v;
         explicit_start.push(id);
     }
-    for text in &args.start {
-        let (id, v) = parse_assignment("--start", text, family)?;
+    for &(id, v) in &o.start {
         params[idx(id)].value = v;
         explicit_start.push(id);
     }
-    for text in &args.bound {
-        let (name, range) = text
-            .split_once('=')
-            .ok_or_else(|| anyhow!("--bound {text:?}: expected NAME=LO..HI"))?;
-        let id = parse_name("--bound", name, family)?;
-        let (lo, hi) = parse_window("--bound", range)?;
+    for &(id, lo, hi) in &o.bound {
         let p = &mut params[idx(id)];
         p.lower = lo;
         p.upper = hi;
@@ -281,44 +310,13 @@ fn parameters(
 }
 
 fn glider(args: GliderArgs) -> Result<ExitCode, Failure> {
-    let loaded = load::load(&args.files, args.cache.as_deref(), args.max_gap_s).bad_input()?;
-    let kind = match args.model {
-        ModelArg::Steady => ModelKind::Steady,
-        ModelArg::Dynamic => ModelKind::Dynamic,
+    // Every option is checked before a file is read.
+    let source = load::source_of(&args.files).bad_input()?;
+    let family = match source {
+        Source::Slocum => Family::slocum(),
+        Source::Seaglider => Family::seaglider(),
     };
-    let mut config = match loaded.source {
-        Source::Slocum => GliderConfig::slocum(kind),
-        Source::Seaglider => {
-            let b = &loaded.basestation[0];
-            let mut c = GliderConfig::seaglider(kind);
-            c.family = Family::Seaglider {
-                length_m: b.length_m.unwrap_or(1.8),
-                hd_s: b.model.hd_s,
-            };
-            c.rho0_kg_m3 = b.model.rho0_kg_m3;
-            c.temperature_ref_c = b.model.temp_ref_c;
-            c
-        }
-    };
-    if let Some(r) = args.rho0 {
-        config.rho0_kg_m3 = r;
-    }
-    match args.added_mass.as_slice() {
-        [k1, k2] => {
-            config.added_mass_axial = *k1;
-            config.added_mass_normal = *k2;
-        }
-        other => {
-            return Err(anyhow!(
-                "--added-mass: expected two numbers K1,K2 (e.g. 0.2,0.92), got {}",
-                other.len()
-            ))
-            .bad_input();
-        }
-    }
-    config.momentum_form = args.momentum;
-    let (mut params, explicit) = parameters(&args, &config.family, &loaded).bad_input()?;
-
+    let changes = overrides(&args, &family).bad_input()?;
     let (dmin, dmax) = parse_window("--depth", &args.depth).bad_input()?;
     let (smin, smax) = match &args.score_depth {
         Some(s) => parse_window("--score-depth", s).bad_input()?,
@@ -348,6 +346,48 @@ fn glider(args: GliderArgs) -> Result<ExitCode, Failure> {
         }
         (f, half) => Some((f.unwrap_or(0.5), half.unwrap_or(Half::First))),
     };
+    let (k1, k2) = match args.added_mass.as_slice() {
+        [k1, k2] => (*k1, *k2),
+        other => {
+            return Err(anyhow!(
+                "--added-mass: expected two numbers K1,K2 (e.g. 0.2,0.92), got {}",
+                other.len()
+            ))
+            .bad_input();
+        }
+    };
+    if let Some(r) = args.rho0
+        && !(900.0..=1100.0).contains(&r)
+    {
+        return Err(anyhow!("--rho0 {r}: allowed range 900..1100 kg/m³")).bad_input();
+    }
+
+    let loaded = load::load(&args.files, args.cache.as_deref(), args.max_gap_s).bad_input()?;
+    let kind = match args.model {
+        ModelArg::Steady => ModelKind::Steady,
+        ModelArg::Dynamic => ModelKind::Dynamic,
+    };
+    let mut config = match loaded.source {
+        Source::Slocum => GliderConfig::slocum(kind),
+        Source::Seaglider => {
+            let b = &loaded.basestation[0];
+            let mut c = GliderConfig::seaglider(kind);
+            c.family = Family::Seaglider {
+                length_m: b.length_m.unwrap_or(1.8),
+                hd_s: b.model.hd_s,
+            };
+            c.rho0_kg_m3 = b.model.rho0_kg_m3;
+            c.temperature_ref_c = b.model.temp_ref_c;
+            c
+        }
+    };
+    if let Some(r) = args.rho0 {
+        config.rho0_kg_m3 = r;
+    }
+    config.added_mass_axial = k1;
+    config.added_mass_normal = k2;
+    config.momentum_form = args.momentum;
+    let (mut params, explicit) = parameters(&changes, &config.family, &loaded).bad_input()?;
 
     let mut model = GliderModel::new(&loaded.series, config.clone()).bad_input()?;
     let fit_selection = Selection {

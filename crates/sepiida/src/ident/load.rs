@@ -90,32 +90,36 @@ fn extension(p: &Path) -> String {
 /// the missing partner is looked for beside it), Seaglider files one by one. `cache` is the
 /// Slocum `.cac` folder (default: `cac/` beside the first file, else the file's folder).
 pub fn load(files: &[PathBuf], cache: Option<&Path>, max_gap_s: f64) -> anyhow::Result<Loaded> {
+    match source_of(files)? {
+        Source::Seaglider => load_seaglider(files, max_gap_s),
+        Source::Slocum => load_slocum(files, cache, max_gap_s),
+    }
+}
+
+/// Which glider the files come from, by their extensions (all must agree).
+pub fn source_of(files: &[PathBuf]) -> anyhow::Result<Source> {
     if files.is_empty() {
         bail!("no input file: give Slocum .dbd/.ebd files or Seaglider p*.nc files");
     }
-    let mut slocum = Vec::new();
-    let mut seaglider = Vec::new();
+    let mut found: Option<Source> = None;
     for f in files {
         let ext = extension(f);
-        if ext.eq_ignore_ascii_case("nc") {
-            seaglider.push(f.clone());
+        let this = if ext.eq_ignore_ascii_case("nc") {
+            Source::Seaglider
         } else if FileKind::from_extension(&ext).is_some() {
-            slocum.push(f.clone());
+            Source::Slocum
         } else {
             bail!(
                 "{}: not a glider file this command reads (Slocum .dbd/.ebd/.sbd/.tbd/.mbd/.nbd or their compressed .dcd/.ecd/…, Seaglider .nc)",
                 f.display()
             );
+        };
+        if found.is_some_and(|s| s != this) {
+            bail!("Slocum and Seaglider files given together: fit one glider at a time");
         }
+        found = Some(this);
     }
-    if !slocum.is_empty() && !seaglider.is_empty() {
-        bail!("Slocum and Seaglider files given together: fit one glider at a time");
-    }
-    if !seaglider.is_empty() {
-        load_seaglider(&seaglider, max_gap_s)
-    } else {
-        load_slocum(&slocum, cache, max_gap_s)
-    }
+    Ok(found.expect("at least one file"))
 }
 
 /// Converts a record to a series: drops incomplete samples, cuts at gaps.

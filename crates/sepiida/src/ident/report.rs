@@ -161,27 +161,10 @@ pub fn text(r: &Run) -> String {
     );
     let ids = r.config.family.parameter_ids();
     for (p, id) in f.parameters.iter().zip(ids) {
-        let status = match (p.spec.free, p.at_bound) {
-            (false, _) => "fixed",
-            (true, Some(BoundSide::Lower)) => "at low",
-            (true, Some(BoundSide::Upper)) => "at high",
-            (true, None) => "free",
-        };
+        let status = status(p);
         let se = p.std_error.map_or("–".to_string(), num);
-        let base = basestation.map(|b| {
-            use sepiida_ident::glider::ParamId as P;
-            let v = match id {
-                P::MassKg => Some(b.model.mass_kg),
-                P::VolumeM3 => b.volume0_m3,
-                P::HdA => Some(b.model.hd_a),
-                P::HdB => Some(b.model.hd_b),
-                P::HdC => Some(b.model.hd_c),
-                P::CompressPerPa => Some(b.model.abs_compress_per_pa),
-                P::ExpanPerK => Some(b.model.therm_expan_per_k),
-                _ => None,
-            };
-            format!(" {:>14}", v.map_or("–".into(), num))
-        });
+        let base = basestation
+            .map(|_| format!(" {:>14}", basestation_value(r, *id).map_or("–".into(), num)));
         let _ = writeln!(
             s,
             "{:<20} {:>14} {:>12} {:>9}  {:<7} {:>12} {:>12}{}",
@@ -488,6 +471,16 @@ pub fn write(r: &Run, out: &Path) -> Result<(), Failure> {
             files.push(p);
         }
     }
+    let params_path = out.join("parameters.csv");
+    fs::write(&params_path, parameters_csv(r))
+        .with_context(|| format!("cannot write {}", params_path.display()))
+        .run_failed()?;
+    files.push(params_path);
+    let fit_path = out.join("fit.csv");
+    fs::write(&fit_path, fit_csv(r))
+        .with_context(|| format!("cannot write {}", fit_path.display()))
+        .run_failed()?;
+    files.push(fit_path);
     let summary = out.join("summary.txt");
     files.push(summary.clone());
     report.push_str("\nfiles written:\n");
@@ -499,6 +492,102 @@ pub fn write(r: &Run, out: &Path) -> Result<(), Failure> {
         .run_failed()?;
     print!("{report}");
     Ok(())
+}
+
+/// The basestation's value of a parameter, where it stores one.
+fn basestation_value(r: &Run, id: sepiida_ident::glider::ParamId) -> Option<f64> {
+    use sepiida_ident::glider::ParamId as P;
+    let b = r.loaded.basestation.first()?;
+    match id {
+        P::MassKg => Some(b.model.mass_kg),
+        P::VolumeM3 => b.volume0_m3,
+        P::HdA => Some(b.model.hd_a),
+        P::HdB => Some(b.model.hd_b),
+        P::HdC => Some(b.model.hd_c),
+        P::CompressPerPa => Some(b.model.abs_compress_per_pa),
+        P::ExpanPerK => Some(b.model.therm_expan_per_k),
+        _ => None,
+    }
+}
+
+fn status(p: &sepiida_ident::FittedParameter) -> &'static str {
+    match (p.spec.free, p.at_bound) {
+        (false, _) => "fixed",
+        (true, Some(BoundSide::Lower)) => "at low",
+        (true, Some(BoundSide::Upper)) => "at high",
+        (true, None) => "free",
+    }
+}
+
+/// parameters.csv: one row per parameter, full precision, for scripts.
+fn parameters_csv(r: &Run) -> String {
+    let mut s = String::from("name,unit,value,std_error,status,lower,upper,start,basestation\n");
+    let opt = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v:e}"));
+    for (p, id) in r
+        .fitted
+        .parameters
+        .iter()
+        .zip(r.config.family.parameter_ids())
+    {
+        let _ = writeln!(
+            s,
+            "{},{},{:e},{},{},{:e},{:e},{:e},{}",
+            p.spec.name,
+            id.unit(),
+            p.value,
+            opt(p.std_error),
+            status(p),
+            p.spec.lower,
+            p.spec.upper,
+            p.spec.value,
+            opt(basestation_value(r, *id))
+        );
+    }
+    s
+}
+
+/// fit.csv: key,value rows of the fit's numbers, for scripts.
+fn fit_csv(r: &Run) -> String {
+    let f = r.fitted;
+    let mut rows: Vec<(String, String)> = vec![
+        ("model".into(), r.config.kind.name().into()),
+        ("fit_wall_s".into(), format!("{:e}", r.fit_seconds)),
+        ("evaluations".into(), f.evaluations.to_string()),
+        (
+            "condition_number".into(),
+            format!("{:e}", f.constraint.condition_number),
+        ),
+        (
+            "max_abs_correlation".into(),
+            format!("{:e}", f.constraint.max_abs_correlation),
+        ),
+        ("verdict".into(), format!("{:?}", f.constraint.verdict)),
+        (
+            "rms_fitted_cm_s".into(),
+            format!("{:e}", r.fit_stats.rms_m_s * 100.0),
+        ),
+        (
+            "mean_fitted_cm_s".into(),
+            format!("{:e}", r.fit_stats.mean_m_s * 100.0),
+        ),
+        ("n_fitted".into(), r.fit_stats.n.to_string()),
+    ];
+    if r.held_out {
+        rows.push((
+            "rms_held_out_cm_s".into(),
+            format!("{:e}", r.score_stats.rms_m_s * 100.0),
+        ));
+        rows.push((
+            "mean_held_out_cm_s".into(),
+            format!("{:e}", r.score_stats.mean_m_s * 100.0),
+        ));
+        rows.push(("n_held_out".into(), r.score_stats.n.to_string()));
+    }
+    let mut s = String::from("key,value\n");
+    for (k, v) in rows {
+        let _ = writeln!(s, "{k},{v}");
+    }
+    s
 }
 
 /// Mean and RMS residual per 1 m depth bin, as a table whose "time" axis is depth.
