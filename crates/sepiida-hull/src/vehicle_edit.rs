@@ -56,8 +56,13 @@ pub fn six_digits(v: f64) -> f64 {
 /// Apply `updates` to the vehicle file `text`. Each value keeps its place and the column of
 /// its comment; the comment becomes `# sepiida hull: <provenance> (was <old>: <old comment>)`,
 /// so the value it replaced and that value's source stay on record. A value already written
-/// by this tool has its comment replaced, not nested.
+/// by a sepiida tool has its comment replaced, not nested.
 pub fn apply(text: &str, updates: &[Update]) -> Result<String, EditError> {
+    apply_as("sepiida hull", text, updates)
+}
+
+/// [`apply`] for another tool: its comments start with `tool` (e.g. `sepiida ident vehicle`).
+pub fn apply_as(tool: &str, text: &str, updates: &[Update]) -> Result<String, EditError> {
     let mut doc: DocumentMut = text
         .parse()
         .map_err(|e: toml_edit::TomlError| EditError::Parse(e.to_string()))?;
@@ -86,7 +91,8 @@ pub fn apply(text: &str, updates: &[Update]) -> Result<String, EditError> {
             ),
             None => (2, String::new()),
         };
-        let history = if comment.is_empty() || comment.starts_with("sepiida hull") {
+        // A comment a sepiida tool wrote holds the history already; it is not nested.
+        let history = if comment.is_empty() || comment.starts_with("sepiida ") {
             format!("was {old_repr}")
         } else {
             format!("was {old_repr}: {comment}")
@@ -104,7 +110,7 @@ pub fn apply(text: &str, updates: &[Update]) -> Result<String, EditError> {
         *old = new.decorated(
             prefix,
             format!(
-                "{}# sepiida hull: {} ({history})",
+                "{}# {tool}: {} ({history})",
                 " ".repeat(pad.max(1)),
                 u.provenance
             ),

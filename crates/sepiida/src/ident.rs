@@ -4,6 +4,7 @@
 
 mod load;
 mod report;
+mod vehicle;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -38,6 +39,12 @@ enum IdentCommand {
     /// (one row per sample), w.png/.svg (measured and modelled w, residual and depth against
     /// time) and residual_depth.png/.svg (mean and RMS residual in 1 m depth bins).
     Glider(GliderArgs),
+    /// Fit our vehicle's pitch parameters (r_p3, pitch inertia, K_Ω1/K_Ω2, the mass servo's
+    /// rate and lag, the PWM scale and end stop) to flight logs or CSV files of its
+    /// characterisation routines (PWM staircase, mass steps, PWM cycle), by simulating our
+    /// plant. Writes summary.txt, the fitted vehicle.toml, and per experiment fit-*.csv and
+    /// measured-against-modelled figures with the residuals.
+    Vehicle(vehicle::VehicleArgs),
 }
 
 /// Steady or dynamic flight model.
@@ -137,6 +144,7 @@ struct GliderArgs {
 pub fn run(args: IdentArgs) -> Result<ExitCode, Failure> {
     match args.command {
         IdentCommand::Glider(a) => glider(a),
+        IdentCommand::Vehicle(a) => vehicle::run(a),
     }
 }
 
