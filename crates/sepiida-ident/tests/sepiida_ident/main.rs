@@ -5,3 +5,4 @@
 mod common;
 mod core_lm;
 mod glider_synthetic;
+mod vehicle_sitl;

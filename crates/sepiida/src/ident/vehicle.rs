@@ -454,18 +454,32 @@ fn updates(r: &VehicleIdentification, base: &Vehicle, sources: &str) -> Vec<Upda
                 key,
                 value,
                 format!(
-                    "fitted {} ± {} (1σ, {}) from {sources}",
-                    fmt_sig(value),
-                    fmt_sig(file_se),
-                    p.param.description()
+                    "{} ± {} (1σ){} from {sources}",
+                    fmt_sig(value, 6),
+                    fmt_sig(file_se, 2),
+                    file_note(p.param),
                 ),
             ))
         })
         .collect()
 }
 
-fn fmt_sig(v: f64) -> String {
-    format!("{}", vehicle_edit::six_digits(v))
+/// `v` to `digits` significant digits, as Rust prints the rounded number (no exponent
+/// unless the number needs one).
+fn fmt_sig(v: f64, digits: usize) -> String {
+    let r: f64 = format!("{v:.*e}", digits.saturating_sub(1))
+        .parse()
+        .unwrap_or(v);
+    format!("{}", if r == 0.0 { 0.0 } else { r })
+}
+
+/// What the written value is, where the file's key is not the fitted quantity itself.
+fn file_note(p: VehicleParam) -> &'static str {
+    match p {
+        VehicleParam::PitchInertia => ", fitted J_h + J_f2 less the file's J_h",
+        VehicleParam::PwmScale => ", from the fitted PWM → r_m scale at the file's stroke",
+        _ => "",
+    }
 }
 
 /// Write `updates` into `text` and the result to `target`, after checking that it loads.

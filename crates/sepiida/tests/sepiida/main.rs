@@ -9,4 +9,5 @@ mod gcs_e2e;
 mod gcs_pymavlink;
 mod hull_cli;
 mod ident;
+mod ident_vehicle;
 mod sitl_cli;

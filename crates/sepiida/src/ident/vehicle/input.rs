@@ -269,6 +269,16 @@ pub fn from_csv(label: &str, text: &str, vehicle: &Vehicle) -> anyhow::Result<Ex
             };
             row.push(x);
         }
+        let t = row[col("t_s").expect("required")];
+        if let Some(prev) = rows
+            .last()
+            .map(|r: &Vec<f64>| r[col("t_s").expect("required")])
+            && t <= prev
+        {
+            bail!(
+                "line {line}, column `t_s`: {t} s after {prev} s; times must increase from row to row"
+            );
+        }
         let pwm = row[col("pwm").expect("required")];
         let max = vehicle.movable.pwm_max;
         if !(0.0..=2.0 * max).contains(&pwm) {
