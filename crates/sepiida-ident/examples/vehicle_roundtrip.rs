@@ -7,7 +7,9 @@ use std::time::Instant;
 
 use sepiida_fsw::params::Registry;
 use sepiida_fsw::{CycleRecord, Mission};
-use sepiida_ident::vehicle::{Experiment, InitialState, VehicleFitOptions, VehicleParam, identify};
+use sepiida_ident::vehicle::{
+    Channel, Experiment, InitialState, VehicleFitOptions, VehicleParam, identify,
+};
 use sepiida_model::{PAPER_VEHICLE_TOML, Vehicle, idx};
 use sepiida_sim::sitl::{Sitl, SitlConfig};
 
@@ -72,6 +74,27 @@ fn fly(path: &str, believed: &Vehicle, truth: &Vehicle, seed: u64) -> (Experimen
     (e, true_pitch)
 }
 
+/// The fit's options: the defaults, with STEP (s) and CHANNELS (comma-separated names:
+/// pitch, pitch_rate, mass_position) from the environment.
+fn options() -> VehicleFitOptions {
+    let mut opts = VehicleFitOptions::default();
+    if let Ok(h) = std::env::var("STEP") {
+        opts.max_step_s = h.parse().unwrap();
+    }
+    if let Ok(c) = std::env::var("CHANNELS") {
+        opts.channels = c
+            .split(',')
+            .map(|n| {
+                Channel::ALL
+                    .into_iter()
+                    .find(|ch| ch.name() == n)
+                    .unwrap_or_else(|| panic!("unknown channel {n}"))
+            })
+            .collect();
+    }
+    opts
+}
+
 fn main() {
     if let Ok(n) = std::env::var("SEEDS") {
         return calibration(n.parse().unwrap());
@@ -92,11 +115,7 @@ fn calibration(n: u64) {
             .iter()
             .map(|m| fly(m, &believed, &truth, seed).0)
             .collect();
-        let mut opts = VehicleFitOptions::default();
-        if let Ok(h) = std::env::var("STEP") {
-            opts.max_step_s = h.parse().unwrap();
-        }
-        let r = identify(&believed, exps, &opts).unwrap();
+        let r = identify(&believed, exps, &options()).unwrap();
         print!("seed {seed:>3}:");
         for (j, p) in r.parameters.iter().enumerate() {
             let t = p.param.value_in(&truth);
@@ -157,11 +176,7 @@ fn single() {
     }
     eprintln!("SITL flights: {:?}", t0.elapsed());
     let t1 = Instant::now();
-    let mut opts = VehicleFitOptions::default();
-    if let Ok(h) = std::env::var("STEP") {
-        opts.max_step_s = h.parse().unwrap();
-    }
-    let r = identify(&believed, exps, &opts).unwrap();
+    let r = identify(&believed, exps, &options()).unwrap();
     let wall = t1.elapsed();
     println!(
         "fit: {:?}, {} evaluations, termination {:?}, verdict {:?}, cond {:.3e}, max corr {:.3} {:?}, lags {:?}",
