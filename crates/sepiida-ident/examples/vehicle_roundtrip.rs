@@ -109,6 +109,7 @@ fn calibration(n: u64) {
     let truth = plant();
     let mut z2 = vec![0.0; VehicleParam::ALL.len()];
     let mut beyond2 = vec![0usize; VehicleParam::ALL.len()];
+    let mut worst_rel = vec![0.0_f64; VehicleParam::ALL.len()];
     let mut count = 0usize;
     for seed in 1..=n {
         let exps: Vec<Experiment> = missions
@@ -125,7 +126,9 @@ fn calibration(n: u64) {
             if z.abs() > 2.0 {
                 beyond2[j] += 1;
             }
-            print!(" {}={z:+.2}({zi:+.1})", p.param.name());
+            let rel = 100.0 * (p.value - t) / t;
+            worst_rel[j] = f64::max(worst_rel[j], rel.abs());
+            print!(" {}={z:+.2}({zi:+.1})[{rel:+.2}%]", p.param.name());
         }
         count += 1;
         println!();
@@ -133,10 +136,11 @@ fn calibration(n: u64) {
     print!("RMS z:");
     for (j, p) in VehicleParam::ALL.iter().enumerate() {
         print!(
-            " {}={:.2} [{} > 2σ]",
+            " {}={:.2} [{} > 2σ, worst {:.2}%]",
             p.name(),
             (z2[j] / count as f64).sqrt(),
-            beyond2[j]
+            beyond2[j],
+            worst_rel[j]
         );
     }
     println!();

@@ -48,7 +48,9 @@ impl Default for VehicleFitOptions {
     fn default() -> Self {
         Self {
             free: VehicleParam::ALL.to_vec(),
-            channels: Channel::ALL.to_vec(),
+            // Pitch and the mass position feedback: the logged pitch rate is the gyro less
+            // the filter's bias estimate, and adds little the pitch does not already carry.
+            channels: vec![Channel::Pitch, Channel::MassPosition],
             noise: ChannelNoise::default(),
             fit_initial_state: true,
             // The SITL runner's plant step.

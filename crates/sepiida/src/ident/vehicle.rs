@@ -100,21 +100,26 @@ pub fn run(a: VehicleArgs) -> Result<ExitCode, Failure> {
 
     let mut experiments: Vec<Experiment> = Vec::new();
     let mut notes = Vec::new();
+    let mut seen = std::collections::BTreeSet::new();
+    // Logs are often all called flight.mcap, each in its run's folder: then the path, not
+    // the file name, tells the experiments apart.
+    let names: std::collections::BTreeSet<String> = a.files.iter().map(|p| label_of(p)).collect();
+    let by_path = names.len() != a.files.len();
     for path in &a.files {
-        let loaded = input::load(path, &base)
+        if !seen.insert(path.clone()) {
+            return Err(anyhow!("{}: given twice", path.display())).bad_input();
+        }
+        let mut loaded = input::load(path, &base)
             .with_context(|| format!("{}", path.display()))
             .bad_input()?;
+        if by_path {
+            let (name, full) = (label_of(path), path.display().to_string());
+            for e in &mut loaded.experiments {
+                e.label = e.label.replacen(&name, &full, 1);
+            }
+        }
         experiments.extend(loaded.experiments);
         notes.extend(loaded.notes);
-    }
-    let labels: Vec<String> = experiments.iter().map(|e| e.label.clone()).collect();
-    let unique: std::collections::BTreeSet<&String> = labels.iter().collect();
-    if unique.len() != labels.len() {
-        return Err(anyhow!(
-            "two experiments have the same name ({}): give each file once",
-            labels.join(", ")
-        ))
-        .bad_input();
     }
     let mut text = String::new();
     let _ = writeln!(
@@ -259,7 +264,7 @@ fn options(a: &VehicleArgs) -> anyhow::Result<VehicleFitOptions> {
             }
             cs
         }
-        None => vec![Channel::Pitch, Channel::MassPosition],
+        None => o.channels.clone(),
     };
     let positive = |name: &str, v: f64, range: &str| -> anyhow::Result<f64> {
         if v.is_finite() && v > 0.0 {
