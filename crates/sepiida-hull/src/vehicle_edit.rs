@@ -58,11 +58,18 @@ pub fn six_digits(v: f64) -> f64 {
 /// so the value it replaced and that value's source stay on record. A value already written
 /// by a sepiida tool has its comment replaced, not nested.
 pub fn apply(text: &str, updates: &[Update]) -> Result<String, EditError> {
-    apply_as("sepiida hull", text, updates)
+    apply_as("sepiida hull", text, updates, false)
 }
 
 /// [`apply`] for another tool: its comments start with `tool` (e.g. `sepiida ident vehicle`).
-pub fn apply_as(tool: &str, text: &str, updates: &[Update]) -> Result<String, EditError> {
+/// With `add_missing`, a key the table lacks (an optional key) is added at the table's end,
+/// its comment ending `(new key)`; the table itself must exist.
+pub fn apply_as(
+    tool: &str,
+    text: &str,
+    updates: &[Update],
+    add_missing: bool,
+) -> Result<String, EditError> {
     let mut doc: DocumentMut = text
         .parse()
         .map_err(|e: toml_edit::TomlError| EditError::Parse(e.to_string()))?;
@@ -75,6 +82,12 @@ pub fn apply_as(tool: &str, text: &str, updates: &[Update]) -> Result<String, Ed
             .get_mut(&u.table)
             .and_then(|t| t.as_table_like_mut())
             .ok_or_else(missing)?;
+        if add_missing && table.get(&u.key).is_none() {
+            let value = Value::from(six_digits(u.value))
+                .decorated(" ", format!("  # {tool}: {} (new key)", u.provenance));
+            table.insert(&u.key, toml_edit::Item::Value(value));
+            continue;
+        }
         let item = table.get_mut(&u.key).ok_or_else(missing)?;
         let old = item.as_value_mut().ok_or_else(missing)?;
         let old_repr = old.clone().decorated("", "").to_string();
@@ -122,6 +135,21 @@ pub fn apply_as(tool: &str, text: &str, updates: &[Update]) -> Result<String, Ed
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn another_tool_can_add_an_optional_key_the_file_lacks() {
+        let text = "[movable_mass]\nstroke_cm = 10.16   # paper\n";
+        let u = [Update::new("movable_mass", "end_stop_cm", 9.0, "fitted")];
+        assert!(matches!(
+            apply_as("sepiida ident vehicle", text, &u, false),
+            Err(EditError::MissingKey { .. })
+        ));
+        let new = apply_as("sepiida ident vehicle", text, &u, true).unwrap();
+        assert_eq!(
+            new,
+            "[movable_mass]\nstroke_cm = 10.16   # paper\nend_stop_cm = 9.0  # sepiida ident vehicle: fitted (new key)\n"
+        );
+    }
 
     const TEXT: &str = "# a vehicle\n[added_mass]\nm_f3_kg = 20.3778                 # paper Table III: −Z_ẇ, Myring\n# keep me\nj_f2_kg_m2 = 14.2225\n";
 

@@ -324,7 +324,10 @@ struct MovableMassSection {
     z_offset_cm: f64,
     max_speed_cm_s: f64,
     time_constant_s: f64,
-    end_stop_cm: f64,
+    /// Optional: without it the mass reaches the full stroke (files written before the end
+    /// stop was modelled load unchanged).
+    #[serde(default)]
+    end_stop_cm: Option<f64>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -595,13 +598,15 @@ impl VehicleFile {
             Closed(60.0),
             "s",
         )?;
-        check(
-            "movable_mass.end_stop_cm",
-            mm.end_stop_cm,
-            Open(0.0),
-            Closed(mm.stroke_cm),
-            "cm (within movable_mass.stroke_cm)",
-        )?;
+        if let Some(stop) = mm.end_stop_cm {
+            check(
+                "movable_mass.end_stop_cm",
+                stop,
+                Open(0.0),
+                Closed(mm.stroke_cm),
+                "cm (within movable_mass.stroke_cm)",
+            )?;
+        }
 
         let b = &self.ballast;
         let hull_cm3 = 0.25 * std::f64::consts::PI * h.diameter_m.powi(2) * h.length_m / CM3;
@@ -753,7 +758,7 @@ impl VehicleFile {
                 z_offset_m: mm.z_offset_cm * CM,
                 max_speed_m_s: mm.max_speed_cm_s * CM,
                 time_constant_s: mm.time_constant_s,
-                end_stop_m: mm.end_stop_cm * CM,
+                end_stop_m: mm.end_stop_cm.unwrap_or(mm.stroke_cm) * CM,
             },
             bladder: BladderSpec {
                 capacity_m3: b.capacity_cm3 * CM3,

@@ -246,7 +246,9 @@ mod tests {
 
     #[test]
     fn an_eq29_mismatch_is_refused_before_any_bus_is_opened_naming_both_values() {
-        let text = PAPER_VEHICLE_TOML.replace("stroke_cm = 10.16", "stroke_cm = 9.5");
+        let text = PAPER_VEHICLE_TOML
+            .replace("stroke_cm = 10.16", "stroke_cm = 9.5")
+            .replace("end_stop_cm = 10.16", "end_stop_cm = 9.5");
         assert_ne!(
             text, PAPER_VEHICLE_TOML,
             "the paper vehicle names its stroke"

@@ -230,3 +230,20 @@ fn missing_hull_shape_key_is_named() {
     assert!(e.contains("missing field `nose_exponent`"), "{e}");
     assert!(e.contains("[hull]"), "names the table: {e}");
 }
+
+#[test]
+fn the_end_stop_is_optional_and_must_lie_within_the_stroke() {
+    let paper = Vehicle::from_toml_str(PAPER_VEHICLE_TOML).unwrap();
+    assert_eq!(paper.movable.end_stop_m, paper.movable.stroke_m);
+    // A file from before the end stop was modelled: the mass reaches the full stroke.
+    let without = with("end_stop_cm = 10.16\n", "");
+    let v = Vehicle::from_toml_str(&without).unwrap();
+    assert_eq!(v.movable.end_stop_m, v.movable.stroke_m);
+    let v = Vehicle::from_toml_str(&with("end_stop_cm = 10.16", "end_stop_cm = 8.0")).unwrap();
+    assert!((v.movable.end_stop_m - 0.08).abs() < 1e-15);
+    let e = error_of(&with("end_stop_cm = 10.16", "end_stop_cm = 11.0"));
+    assert!(
+        e.contains("movable_mass.end_stop_cm") && e.contains("within movable_mass.stroke_cm"),
+        "{e}"
+    );
+}

@@ -347,6 +347,11 @@ fn every_example_mission_validates_and_flies() {
             ("mass-steps.toml", SitlEnd::AbortedAndSurfaced(r)) => {
                 assert_eq!(r.code(), "PITCH_ENVELOPE")
             }
+            // The identification routine commands the full stroke, past the default pitch
+            // limit: it is flown tethered with PIT_LIMIT raised (the mission file says so).
+            ("ident-vehicle.toml", SitlEnd::AbortedAndSurfaced(r)) => {
+                assert_eq!(r.code(), "PITCH_ENVELOPE")
+            }
             (_, SitlEnd::Complete) => {}
             (n, other) => panic!("{n}: {other:?}"),
         }

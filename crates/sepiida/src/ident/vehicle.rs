@@ -490,7 +490,7 @@ fn file_note(p: VehicleParam) -> &'static str {
 /// Write `updates` into `text` and the result to `target`, after checking that it loads.
 fn write_vehicle(text: &str, updates: &[Update], target: &Path) -> Result<(), Failure> {
     let what = format!("vehicle file {}", target.display());
-    let new = vehicle_edit::apply_as(TOOL, text, updates)
+    let new = vehicle_edit::apply_as(TOOL, text, updates, true)
         .with_context(|| what.clone())
         .bad_input()?;
     Vehicle::from_toml_str(&new)
