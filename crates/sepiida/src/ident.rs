@@ -39,8 +39,10 @@ enum IdentCommand {
     /// (one row per sample), w.png/.svg (measured and modelled w, residual and depth against
     /// time) and residual_depth.png/.svg (mean and RMS residual in 1 m depth bins).
     Glider(GliderArgs),
-    /// Fit our vehicle's pitch parameters (r_p3, pitch inertia, K_Ω1/K_Ω2, the mass servo's
-    /// rate and lag, the PWM scale and end stop) to flight logs or CSV files of its
+    /// Fit our vehicle's pitch parameters to logs of its characterisation routines.
+    ///
+    /// r_p3, the pitch inertia, K_Ω1/K_Ω2, the mass servo's rate and lag, the PWM scale and
+    /// the end stop, fitted to flight logs or CSV files of its
     /// characterisation routines (PWM staircase, mass steps, PWM cycle), by simulating our
     /// plant. Writes summary.txt, the fitted vehicle.toml, and per experiment fit-*.csv and
     /// measured-against-modelled figures with the residuals.
