@@ -8,6 +8,7 @@
 mod failure;
 mod gcs;
 mod hull;
+mod ident;
 mod inputs;
 mod log_recover;
 mod output;
@@ -95,6 +96,10 @@ enum Command {
     /// Flight logs: `log recover FILE` turns a killed log into a finished one.
     #[command(after_help = EXIT_STATUS_HELP)]
     Log(log_recover::LogArgs),
+    /// Identification: fit model parameters to logged data (`ident glider`: a flight model
+    /// to Slocum or Seaglider dives), with standard errors, correlations and residual plots.
+    #[command(after_help = EXIT_STATUS_HELP)]
+    Ident(ident::IdentArgs),
 }
 
 #[derive(Debug, Args)]
@@ -151,6 +156,7 @@ fn main() -> ExitCode {
         Command::Fly(a) => sepiida_onboard::run(a),
         Command::Gcs(a) => gcs::run(a),
         Command::Log(a) => log_recover::run(a),
+        Command::Ident(a) => ident::run(a),
     };
     failure::report_exit(result)
 }

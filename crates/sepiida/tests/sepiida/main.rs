@@ -7,6 +7,9 @@
 //! FTP) and survives a `kill -9` of `gcs`; `stock_clients` has pymavlink and MAVProxy list
 //! and set parameters, list the mission, list and download logs over LOG_* and MAVLink FTP
 //! (ignored tier: they need the pip packages, which `.ci/run` installs).
+//!
+//! Tests that need real glider files are `#[ignore]`d and run by `.ci/run` with
+//! SEPIIDA_GLIDER_DATA set.
 
 mod cli;
 mod common;
@@ -14,6 +17,8 @@ mod fly;
 mod gcs_e2e;
 mod gcs_pymavlink;
 mod hull_cli;
+mod ident;
+mod ident_vehicle;
 mod log_recover;
 mod peer_flood;
 mod resume;
