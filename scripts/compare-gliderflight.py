@@ -15,7 +15,8 @@ Needs: pip install dbdreader==0.6.3 gsw==3.6.23 gliderflight==1.2.1 (numpy, scip
 them), the glider files (.ci/fetch-glider-data), and a release build of sepiida (built here
 with cargo when missing).
 
-Usage: scripts/compare-gliderflight.py [--data DIR] [--stem NAME] [--no-gf-dynamic]
+Usage: scripts/compare-gliderflight.py [--data DIR] [--stem NAME] [--depth MIN..MAX]
+                                       [--sepiida BINARY] [--no-gf-dynamic]
   DIR: the folder .ci/fetch-glider-data filled (default $SEPIIDA_GLIDER_DATA), whose slocum/
   holds NAME.dbd, NAME.ebd and cac/. --no-gf-dynamic skips gliderflight's dynamic
   calibrations (about 85 s each on a 2-core machine).
@@ -29,6 +30,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from importlib.metadata import version
 
 import numpy as np
 
@@ -41,6 +43,7 @@ except ImportError as e:  # say what to install, then fail
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 VG = 60 / 1024
+DEPTH = "10..30"
 K1, K2 = 0.2, 0.98
 
 
@@ -61,9 +64,9 @@ def load(slocum_dir, stem):
     return dict(t=tctd[ok], P=P[ok], pitch=pitch[ok], vb=vb[ok], rho=rho[ok]), files
 
 
-def masks(d):
-    """Selected samples (10-30 m, P in dbar) and the first-half / second-half split."""
-    sel = (d["P"] * 10 >= 10) & (d["P"] * 10 <= 30)
+def masks(d, dmin, dmax):
+    """Selected samples (dmin-dmax m, P in dbar) and the first-half / second-half split."""
+    sel = (d["P"] * 10 >= dmin) & (d["P"] * 10 <= dmax)
     idx = np.where(sel)[0]
     n_fit = (len(idx) + 1) // 2
     first = np.zeros_like(sel)
@@ -99,7 +102,7 @@ def gf_run(d, kind, fit_mask, score_mask):
 def sepiida(binary, files, extra):
     """One `sepiida ident glider` run; its numbers from fit.csv and parameters.csv."""
     with tempfile.TemporaryDirectory() as out:
-        cmd = [binary, "ident", "glider", files[0], "--depth", "10..30", "--out", out, "--no-plots"]
+        cmd = [binary, "ident", "glider", files[0], "--depth", DEPTH, "--out", out, "--no-plots"]
         cmd += extra
         t0 = time.perf_counter()
         p = subprocess.run(cmd, capture_output=True, text=True)
@@ -142,15 +145,27 @@ def main():
     ap.add_argument("--data", default=os.environ.get("SEPIIDA_GLIDER_DATA"))
     ap.add_argument("--stem", default="sebastian-2014-204-05-000")
     ap.add_argument("--sepiida", default=os.path.join(ROOT, "target", "release", "sepiida"))
+    ap.add_argument("--depth", default="10..30", help="depth window MIN..MAX, m (default 10..30)")
     ap.add_argument("--no-gf-dynamic", action="store_true")
     a = ap.parse_args()
+    global DEPTH
+    DEPTH = a.depth
+    try:
+        dmin, dmax = (float(x) for x in a.depth.split(".."))
+    except ValueError:
+        sys.exit(f"compare-gliderflight: --depth {a.depth!r}: expected MIN..MAX in metres, e.g. 10..30")
     if not a.data:
         sys.exit("compare-gliderflight: give --data DIR or set SEPIIDA_GLIDER_DATA (.ci/fetch-glider-data prints it)")
     if not os.path.exists(a.sepiida):
         subprocess.run(["cargo", "build", "--release", "-p", "sepiida", "--locked"], cwd=ROOT, check=True)
+    print(f"gliderflight {version('gliderflight')}, dbdreader {version('dbdreader')}, gsw {version('gsw')}, "
+          f"numpy {np.__version__}; sepiida: {a.sepiida}")
     d, files = load(os.path.join(a.data, "slocum"), a.stem)
-    sel, first, second = masks(d)
-    print(f"{a.stem}: {len(d['t'])} CTD samples, {sel.sum()} between 10 and 30 m "
+    sel, first, second = masks(d, dmin, dmax)
+    if sel.sum() < 20:
+        sys.exit(f"compare-gliderflight: {a.stem}: only {sel.sum()} CTD samples between {dmin:g} and "
+                 f"{dmax:g} m; nothing to compare (choose another file or --depth)")
+    print(f"{a.stem}: {len(d['t'])} CTD samples, {sel.sum()} between {dmin:g} and {dmax:g} m "
           f"({first.sum()} fitted / {second.sum()} scored in the half split)\n")
     print(f"{'tool':<12} {'workflow':<34} {'Cd0':>7} {'mg (kg)':>8}  "
           f"{'fitted: RMS   mean     n':<21}  {'held out: RMS  mean   n':<21}  fit wall s (process)")
@@ -189,15 +204,16 @@ def main():
     print(f"  steady optimum: Cd0 {os_['cd0']:.4f} vs {gs['cd0']:.4f} (|d| {abs(os_['cd0'] - gs['cd0']):.4f}, "
           f"limit 0.002); RMS {os_['fit'][0]:.4f} vs {gs['fit'][0]:.4f} cm/s (|d| "
           f"{abs(os_['fit'][0] - gs['fit'][0]):.4f}, limit 0.02)")
-    ref = results["gf steady half"]["score"][0]
-    print(f"  held-out RMS: our best {b['score'][0]:.4f} cm/s vs gliderflight steady {ref:.4f} cm/s "
-          f"({100 * (1 - b['score'][0] / ref):.1f} % lower)")
+    # gliderflight's best held-out RMS: the lower of its steady and (when run) dynamic models.
+    ref_name, ref = "steady", results["gf steady half"]["score"][0]
+    if "gf dynamic half" in results and results["gf dynamic half"]["score"][0] < ref:
+        ref_name, ref = "dynamic", results["gf dynamic half"]["score"][0]
+    print(f"  held-out RMS: our best {b['score'][0]:.4f} cm/s vs gliderflight's best ({ref_name}) "
+          f"{ref:.4f} cm/s ({100 * (1 - b['score'][0] / ref):.1f} % lower)")
     if "gf dynamic" in results:
         g, o = results["gf dynamic"], results["our dynamic"]
         print(f"  dynamic fit wall: gliderflight {g['wall']:.1f} s, sepiida {o['wall']:.3f} s "
               f"(ratio {g['wall'] / o['wall']:.0f}x; whole sepiida process {o['process']:.2f} s)")
-        gh = results["gf dynamic half"]["score"][0]
-        print(f"  held-out RMS of gliderflight's dynamic model: {gh:.4f} cm/s")
     ok = (abs(os_["cd0"] - gs["cd0"]) < 0.002 and abs(os_["fit"][0] - gs["fit"][0]) < 0.02
           and b["score"][0] < ref)
     print("  all checks pass" if ok else "  A CHECK FAILED")
