@@ -184,6 +184,24 @@ pub fn text(r: &Run) -> String {
             "  basestation column: the sg_cal_* values stored in {} (volume: volmax + (C_VBD − VBD_MIN)·VBD_CNV − vbdbias)",
             b.file.display()
         );
+        // Our volume in the basestation's own terms: the vbdbias that gives it at its volmax.
+        let volume = ids
+            .iter()
+            .position(|&id| id == sepiida_ident::glider::ParamId::VolumeM3)
+            .map(|j| &f.parameters[j]);
+        if let (Some(v0), Some(p)) = (b.volume0_m3, volume) {
+            let ours = b.model.vbdbias_m3 + (v0 - p.value);
+            let se = p
+                .std_error
+                .map_or(String::new(), |e| format!(" ± {}", num(e * 1e6)));
+            let _ = writeln!(
+                s,
+                "  in the basestation's terms: volmax {} cc; vbdbias basestation {} cc, ours {}{se} cc",
+                num(b.model.volmax_m3 * 1e6),
+                num(b.model.vbdbias_m3 * 1e6),
+                num(ours * 1e6),
+            );
+        }
     }
 
     // Correlations and the verdict.

@@ -332,6 +332,7 @@ fn seaglider_dives_fit_beside_the_basestation_values() {
         // The basestation's own values are in the table beside ours.
         assert!((f.param("hd_a", "basestation") - 0.001584893).abs() < 1e-8);
         assert!((f.param("mass_kg", "basestation") - 72.867).abs() < 1e-9);
+        assert!(f.summary.contains("vbdbias basestation"), "{}", f.summary);
         assert!(
             f.summary.contains("basestation's vert_speed"),
             "{}",
