@@ -285,7 +285,12 @@ fn best(stem: &str) -> Fit {
 fn sebastian_best_model_beats_the_reference_on_held_out_data() {
     let f = best("sebastian-2014-204-05-000");
     let held = f.num("rms_held_out_cm_s");
-    assert!(held < 1.001, "held-out RMS {held} cm/s, reference 1.001");
+    // gliderflight 1.2.1 fitted on the first half, scored on the second (measured by
+    // scripts/compare-gliderflight.py): steady 1.001 cm/s, dynamic (k1 0.2, k2 0.98) 0.9715.
+    assert!(
+        held < 0.9715,
+        "held-out RMS {held} cm/s, gliderflight's best 0.9715"
+    );
     assert_eq!(f.num("n_held_out"), 504.0);
     // The fitted compressibility is a number with an uncertainty, not a bound.
     assert!(f.params["compress_per_pa"]["status"] == "free");
