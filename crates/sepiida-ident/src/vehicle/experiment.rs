@@ -40,7 +40,7 @@ impl Channel {
 /// The measurement noise of each channel, 1σ (SI): the weights are 1/σ².
 ///
 /// The defaults are those of the SITL sensors as the flight software logs them (see
-/// docs/identification-vehicle.md for how they were measured): the pitch estimate of the
+/// docs/identification.md, "Our vehicle" for how they were measured): the pitch estimate of the
 /// two-state filter, the gyro rate with its estimated bias removed, and the potentiometer.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ChannelNoise {
