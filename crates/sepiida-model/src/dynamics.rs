@@ -87,6 +87,32 @@ pub struct Observation {
     pub z_dot: f64,
 }
 
+/// sin θ and cos θ, computed before anything else of an evaluation.
+///
+/// LLVM treats `f64::sin_cos` as free of side effects and sinks it past the `atan2` call of
+/// the hydrodynamic loads, to the place of first use; the pitch terms then wait for the
+/// chain divisions → atan2 instead of overlapping with it (about 10 % of an evaluation).
+/// glibc's `sincos`, called through its C name, is an opaque call that stays where it is
+/// written, and it is the same function `sin_cos` ends up calling on glibc, so the results
+/// are the same bits. Elsewhere `sin_cos` is used.
+#[inline(always)]
+fn sin_cos_first(theta: f64) -> (f64, f64) {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    {
+        unsafe extern "C" {
+            fn sincos(x: f64, sin: *mut f64, cos: *mut f64);
+        }
+        let (mut s, mut c) = (0.0, 0.0);
+        // SAFETY: glibc's sincos(3) writes one f64 through each pointer and nothing else.
+        unsafe { sincos(theta, &mut s, &mut c) };
+        (s, c)
+    }
+    #[cfg(not(all(target_os = "linux", target_env = "gnu")))]
+    {
+        theta.sin_cos()
+    }
+}
+
 /// The vehicle with its commands: the right-hand side of the equations of motion.
 #[derive(Debug, Clone)]
 pub struct Plant {
@@ -96,6 +122,9 @@ pub struct Plant {
     // Constants of the mass matrix and the forces, computed once (this is the hot path).
     m1_total: f64,
     m3_total: f64,
+    // 1/m1_total and 1/m3_total.
+    m1_inv: f64,
+    m3_inv: f64,
     j2: f64,
     hull_volume_m3: f64,
     extra_heaviness_kg: f64,
@@ -111,6 +140,8 @@ impl Plant {
             bladder_volume_m3: vehicle.bladder.neutral_m3,
         };
         Self {
+            m1_inv: 1.0 / (m_rigid + vehicle.added_mass_surge_kg),
+            m3_inv: 1.0 / (m_rigid + vehicle.added_mass_heave_kg),
             m1_total: m_rigid + vehicle.added_mass_surge_kg,
             m3_total: m_rigid + vehicle.added_mass_heave_kg,
             j2: vehicle.hull_inertia_kg_m2
@@ -167,6 +198,7 @@ impl Plant {
     }
 
     /// Servo rate of the movable mass: first-order approach, rate-limited (model spec §5).
+    #[inline]
     fn mass_rate(&self, r_m: f64) -> f64 {
         let s = &self.vehicle.movable;
         ((self.commands.mass_position_m - r_m) / s.time_constant_s)
@@ -174,6 +206,7 @@ impl Plant {
     }
 
     /// Pump rate: first-order approach to the commanded volume, flow-limited.
+    #[inline]
     fn bladder_rate(&self, v_b: f64) -> f64 {
         let b = &self.vehicle.bladder;
         ((self.commands.bladder_volume_m3 - v_b) / b.time_constant_s)
@@ -208,22 +241,38 @@ impl Plant {
         let h1 = y[idx::P1] - m * mass_rate;
         let h3 = y[idx::P3];
         let h2 = y[idx::PI2] - m * r3 * mass_rate;
-        let q = (h2 - c * h1 / a - d * h3 / b) / (e - c * c / a - d * d / b);
-        ((h1 - c * q) / a, (h3 - d * q) / b, q)
+        // a and b are constants: multiplying by their reciprocals takes two divisions off
+        // the chain divisions → atan2 of every evaluation (8 % of a run). It changes the
+        // last bits of v1, v3, q; docs/model.md §9 says how much that moves a run.
+        let (inv_a, inv_b) = (self.m1_inv, self.m3_inv);
+        debug_assert!(inv_a == 1.0 / a && inv_b == 1.0 / b);
+        let q = (h2 - c * h1 * inv_a - d * h3 * inv_b) / (e - c * c * inv_a - d * d * inv_b);
+        ((h1 - c * q) * inv_a, (h3 - d * q) * inv_b, q)
     }
 
     /// The right-hand side ẏ = f(y) under the commands in force.
+    ///
+    /// The hot path of every integrator: [`Plant::evaluate`]'s arithmetic inlined, so that the
+    /// compiler drops the observation (half the stores and registers of a call) and the
+    /// derivative keeps the same bits.
+    #[inline]
     pub fn derivative(&self, y: &State) -> State {
-        self.evaluate(y).0
+        self.evaluate_inline(y).0
     }
 
     /// Derivative and observation together (the observation costs nothing extra).
+    #[inline]
     pub fn evaluate(&self, y: &State) -> (State, Observation) {
+        self.evaluate_inline(y)
+    }
+
+    #[inline(always)]
+    fn evaluate_inline(&self, y: &State) -> (State, Observation) {
         let v = &self.vehicle;
         let mv = &v.movable;
         let g = v.gravity_m_s2;
         let theta = y[idx::THETA];
-        let (sin_t, cos_t) = theta.sin_cos();
+        let (sin_t, cos_t) = sin_cos_first(theta);
         let mass_rate = self.mass_rate(y[idx::R_M]);
         let bladder_rate = self.bladder_rate(y[idx::V_B]);
         let (v1, v3, q) = self.velocities(y, mass_rate);

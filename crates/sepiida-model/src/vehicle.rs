@@ -58,6 +58,7 @@ pub struct MovableMassSpec {
 impl MovableMassSpec {
     /// r_p1, the mass position forward of CB, for a stroke position r_m (model spec §5: the
     /// mid-stroke is level trim).
+    #[inline]
     pub fn r_p1(&self, r_m: f64) -> f64 {
         r_m - 0.5 * self.stroke_m
     }
@@ -84,6 +85,7 @@ impl MovableMassSpec {
     }
 
     /// PWM count for a stroke position (inverse of eq. 29), not clamped.
+    #[inline]
     pub fn pwm_for_position(&self, r_m: f64) -> f64 {
         r_m / self.stroke_m * self.pwm_max
     }
@@ -214,6 +216,7 @@ impl Vehicle {
     /// Net heaviness m0 = m_total − ρ(V_hull + V_b) (kg; positive sinks). Written as
     /// ρ(V_neutral − V_b), which is the same by the definition of V_hull and is exactly zero at
     /// the neutral volume, so a vehicle trimmed neutral does not drift by round-off.
+    #[inline]
     pub fn net_heaviness_kg(&self, bladder_m3: f64) -> f64 {
         self.water_density_kg_m3 * (self.bladder.neutral_m3 - bladder_m3)
     }

@@ -48,11 +48,13 @@
 #![warn(missing_docs)]
 
 mod axes;
+mod number;
 mod plot;
 mod table;
 
 use std::path::PathBuf;
 
+pub use number::{CsvWriter, push_f64};
 pub use plot::{
     Figure, Line, LineStyle, MAX_PANELS, PANEL_HEIGHT_PX, Panel, WIDTH_PX, render_png, render_svg,
 };

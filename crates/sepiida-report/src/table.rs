@@ -3,6 +3,7 @@
 use std::io::{self, Write};
 
 use crate::ReportError;
+use crate::number::CsvWriter;
 
 /// One named column of a run, with its unit, e.g. name "pitch", unit "deg".
 #[derive(Debug, Clone, PartialEq)]
@@ -106,27 +107,26 @@ impl TimeTable {
     /// Writes the table as CSV: a header `time_s,<name>_<unit>,…` (see
     /// [`Column::csv_header`]), then one row per time sample.
     ///
-    /// Numbers use `f64`'s `Display`, the shortest form that reads back to the same value;
+    /// Numbers are written as `f64`'s `Display` writes them (through [`push_f64`](crate::push_f64)),
+    /// the shortest form that reads back to the same value;
     /// non-finite values come out as `NaN`, `inf` and `-inf`. A table whose columns do not
     /// match the time axis in length is refused with [`io::ErrorKind::InvalidInput`].
     pub fn write_csv<W: Write>(&self, w: W) -> io::Result<()> {
         self.check_lengths()
             .map_err(|e| io::Error::new(io::ErrorKind::InvalidInput, e))?;
         // One write per field: unbuffered writers (a File) would otherwise see a syscall each.
-        let mut w = io::BufWriter::new(w);
-        w.write_all(b"time_s")?;
-        for c in &self.columns {
-            write!(w, ",{}", c.csv_header())?;
-        }
-        writeln!(w)?;
+        let mut headers = vec!["time_s".to_string()];
+        headers.extend(self.columns.iter().map(Column::csv_header));
+        let mut w = CsvWriter::new(io::BufWriter::new(w), &headers)?;
+        let mut row = vec![0.0; headers.len()];
         for (i, t) in self.time_s.iter().enumerate() {
-            write!(w, "{t}")?;
-            for c in &self.columns {
-                write!(w, ",{}", c.values[i])?;
+            row[0] = *t;
+            for (slot, c) in row[1..].iter_mut().zip(&self.columns) {
+                *slot = c.values[i];
             }
-            writeln!(w)?;
+            w.write_row(&row)?;
         }
-        w.flush()
+        w.finish().map(drop)
     }
 }
 

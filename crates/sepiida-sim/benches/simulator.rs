@@ -23,6 +23,25 @@ fn rk4_steps(c: &mut Criterion) {
     let y0 = plant.state_with_velocity(y0, 0.3 * g.alpha_rad.cos(), 0.3 * g.alpha_rad.sin(), 0.0);
     let mut group = c.benchmark_group("model");
     group.throughput(Throughput::Elements(STEPS));
+    // The run loop's step: the first stage is f at the end of the previous step, which also
+    // gives the envelope flags, so each step costs four evaluations (not four plus one).
+    group.bench_function("rk4_steps_run_loop", |b| {
+        b.iter(|| {
+            let (mut t, mut y) = (0.0, y0);
+            let (mut k1, _) = plant.evaluate(&y);
+            let mut outside = 0.0;
+            for n in 1..=STEPS {
+                y = Rk4::advance_with_first_stage(&plant, t, &y, &k1, 0.01);
+                t = n as f64 * 0.01;
+                let (k, obs) = plant.evaluate(&y);
+                k1 = k;
+                if obs.hydro.outside_envelope {
+                    outside += 0.01;
+                }
+            }
+            black_box((t, y, outside))
+        })
+    });
     group.bench_function("rk4_steps", |b| {
         b.iter(|| {
             let mut rk = Rk4 { step_s: 0.01 };
@@ -49,6 +68,23 @@ fn paper_scenario_wall_time(c: &mut Criterion) {
                 BatchSize::SmallInput,
             )
         });
+        // The same run with the samples handed out and dropped (what a sweep member does).
+        group.bench_function(
+            format!("{}_streaming", name.trim_end_matches(".toml")),
+            |b| {
+                b.iter_batched(
+                    || Simulation::new(v.clone(), sc.clone()),
+                    |mut sim| {
+                        let mut lo = f64::INFINITY;
+                        let s = sim
+                            .run_streaming(|_| {}, |s| lo = lo.min(s.state[2]))
+                            .unwrap();
+                        black_box((s.steps, lo))
+                    },
+                    BatchSize::SmallInput,
+                )
+            },
+        );
     }
     group.finish();
 }

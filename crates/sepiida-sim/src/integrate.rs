@@ -82,7 +82,21 @@ impl Rk4 {
         h: f64,
     ) -> [f64; N] {
         let k1 = sys.derivative(t, y);
-        let k2 = sys.derivative(t + 0.5 * h, &axpy(y, 0.5 * h, &[(1.0, &k1)]));
+        Self::advance_with_first_stage(sys, t, y, &k1, h)
+    }
+
+    /// One RK4 step of length h from (t, y) whose first stage k1 = f(t, y) is already known
+    /// (the run loop has it from the end of the previous step): three evaluations, not four,
+    /// and the same arithmetic as [`Rk4::advance`], so the same bits.
+    #[inline]
+    pub fn advance_with_first_stage<const N: usize, S: OdeSystem<N>>(
+        sys: &S,
+        t: f64,
+        y: &[f64; N],
+        k1: &[f64; N],
+        h: f64,
+    ) -> [f64; N] {
+        let k2 = sys.derivative(t + 0.5 * h, &axpy(y, 0.5 * h, &[(1.0, k1)]));
         let k3 = sys.derivative(t + 0.5 * h, &axpy(y, 0.5 * h, &[(1.0, &k2)]));
         let k4 = sys.derivative(t + h, &axpy(y, h, &[(1.0, &k3)]));
         let mut out = *y;
@@ -336,7 +350,7 @@ pub trait Event<const N: usize> {
     fn crossing(&self) -> Crossing;
 }
 
-fn crossed(crossing: Crossing, before: f64, after: f64) -> bool {
+pub(crate) fn crossed(crossing: Crossing, before: f64, after: f64) -> bool {
     match crossing {
         Crossing::Rising => before < 0.0 && after >= 0.0,
         Crossing::Falling => before > 0.0 && after <= 0.0,
@@ -394,7 +408,7 @@ where
 
 /// Find the first crossing inside the accepted step [t0, t0 + h] by the Illinois variant of
 /// regula falsi on the step length, re-taking the step from (t0, y0) for each trial.
-fn locate<const N: usize, S: OdeSystem<N>, I: Integrator<N>>(
+pub(crate) fn locate<const N: usize, S: OdeSystem<N>, I: Integrator<N>>(
     sys: &S,
     integrator: &I,
     event: &dyn Event<N>,

@@ -13,6 +13,7 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod columns;
 pub mod integrate;
 pub mod run;
 pub mod scenario;

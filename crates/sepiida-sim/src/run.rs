@@ -1,8 +1,10 @@
 //! The run loop: a scenario on a vehicle, sampled for output, with a summary.
 
-use crate::integrate::{Crossing, Event, IntegrationError, Integrator, OdeSystem, integrate};
+use crate::integrate::{
+    Crossing, Event, IntegrationError, Integrator, OdeSystem, Rk4, crossed, integrate, locate,
+};
 use crate::scenario::{IntegratorChoice, Scenario};
-use sepiida_model::{ModelOptions, Plant, STATE_LEN, State, Vehicle, idx};
+use sepiida_model::{ModelOptions, Observation, Plant, STATE_LEN, State, Vehicle, idx};
 
 impl OdeSystem<STATE_LEN> for Plant {
     #[inline]
@@ -174,29 +176,159 @@ impl Simulation {
     }
 
     /// Run to the end (or the first stop event). `progress` is called with the fraction done
-    /// after each sample.
-    pub fn run(&mut self, mut progress: impl FnMut(f64)) -> Result<Run, IntegrationError> {
+    /// after each sample. Holds every sample in memory; [`Simulation::run_streaming`] hands
+    /// them out one at a time instead.
+    pub fn run(&mut self, progress: impl FnMut(f64)) -> Result<Run, IntegrationError> {
+        let n_samples = (self.scenario.duration_s / self.scenario.sample_interval_s - 1e-9).ceil();
+        let mut samples = Vec::with_capacity(n_samples as usize + 2);
+        let summary = self.run_streaming(progress, |s| samples.push(*s))?;
+        Ok(Run { samples, summary })
+    }
+
+    /// Run to the end (or the first stop event), handing each sample to `on_sample` as it is
+    /// taken (every `sample_interval_s`, plus the stop), so that memory does not grow with the
+    /// duration. `progress` is called with the fraction done after each sample.
+    ///
+    /// With RK4 the loop evaluates the right-hand side four times a step: the first stage of
+    /// a step is f at the end of the previous one, which also gives that step's envelope
+    /// flags and the samples' observations. Time within a segment between command changes
+    /// and samples is t₀ + n·h, never a running sum, so no sliver steps appear however long
+    /// the run.
+    pub fn run_streaming(
+        &mut self,
+        progress: impl FnMut(f64),
+        on_sample: impl FnMut(&Sample),
+    ) -> Result<Summary, IntegrationError> {
+        match self.scenario.integrator {
+            IntegratorChoice::Rk4(rk) => self.run_rk4(rk.step_s, progress, on_sample),
+            IntegratorChoice::DormandPrince(_) => self.run_general(progress, on_sample),
+        }
+    }
+
+    /// The stop events of the scenario, with the reason each one gives.
+    fn stop_events(&self) -> Vec<(StopReason, Box<dyn Event<STATE_LEN>>)> {
+        let sc = &self.scenario;
+        let mut stops: Vec<(StopReason, Box<dyn Event<STATE_LEN>>)> = Vec::new();
+        if sc.stop_at_surface {
+            stops.push((StopReason::Surfaced, Box::new(Surfaced)));
+        }
+        if let Some(d) = sc.stop_at_depth_m {
+            stops.push((StopReason::DepthReached(d), Box::new(DepthReached(d))));
+        }
+        stops
+    }
+
+    /// The fixed-step loop (see [`Simulation::run_streaming`]).
+    fn run_rk4(
+        &mut self,
+        step_s: f64,
+        mut progress: impl FnMut(f64),
+        mut on_sample: impl FnMut(&Sample),
+    ) -> Result<Summary, IntegrationError> {
+        let sc = self.scenario.clone();
+        let stops = self.stop_events();
+        let events: Vec<&dyn Event<STATE_LEN>> = stops.iter().map(|s| s.1.as_ref()).collect();
+        let rk = Rk4 { step_s };
+
+        let mut t = 0.0;
+        let mut y = self.initial_state();
+        let mut next_change = 1;
+        self.plant.set_commands(sc.schedule[0].commands);
+        // f(y) under the commands in force: the next step's first stage (and, evaluated at
+        // the end of a step, that step's envelope flags).
+        let mut k1 = self.plant.derivative(&y);
+        let mut stats = Stats::new(self.sample(t, &y));
+        on_sample(&stats.last);
+        let n_samples = (sc.duration_s / sc.sample_interval_s - 1e-9).ceil() as usize;
+        let mut stop = StopReason::EndOfScenario;
+        let mut before: Vec<f64> = events.iter().map(|e| e.value(t, &y)).collect();
+
+        'samples: for k in 1..=n_samples {
+            let t_sample = (k as f64 * sc.sample_interval_s).min(sc.duration_s);
+            while t < t_sample {
+                let change_at = sc.schedule.get(next_change).map(|c| c.t_s);
+                let seg_end = change_at.map_or(t_sample, |c| c.min(t_sample));
+                let seg_start = t;
+                let (n, whole) = segment_steps(seg_start, seg_end, step_s);
+                for j in 1..=n {
+                    let (h, t_new) = if j < n {
+                        (step_s, seg_start + j as f64 * step_s)
+                    } else if whole {
+                        (step_s, seg_end)
+                    } else {
+                        (seg_end - t, seg_end)
+                    };
+                    let y_new = Rk4::advance_with_first_stage(&self.plant, t, &y, &k1, h);
+                    if !y_new.iter().all(|v| v.is_finite()) {
+                        return Err(IntegrationError::NotFinite { t_s: t_new });
+                    }
+                    if !events.is_empty() {
+                        // The earliest event that fires inside this step wins.
+                        let mut first: Option<(usize, f64, State)> = None;
+                        for (i, ev) in events.iter().enumerate() {
+                            let after = ev.value(t_new, &y_new);
+                            if crossed(ev.crossing(), before[i], after) {
+                                let (te, ye) =
+                                    locate(&self.plant, &rk, *ev, t, &y, t_new - t, before[i]);
+                                if first.as_ref().is_none_or(|f| te < f.1) {
+                                    first = Some((i, te, ye));
+                                }
+                            }
+                        }
+                        if let Some((i, te, ye)) = first {
+                            let (_, obs_end) = self.plant.evaluate(&ye);
+                            stats.count_step(te - t, &obs_end);
+                            t = te;
+                            y = ye;
+                            stop = stops[i].0;
+                            stats.take(self.sample(t, &y));
+                            on_sample(&stats.last);
+                            break 'samples;
+                        }
+                        for (b, ev) in before.iter_mut().zip(&events) {
+                            *b = ev.value(t_new, &y_new);
+                        }
+                    }
+                    // Only the flags of this evaluation are kept, so the compiler builds
+                    // no observation here; a sample evaluates again (once in 10 steps).
+                    let (k, obs_end) = self.plant.evaluate(&y_new);
+                    k1 = k;
+                    stats.count_step(h, &obs_end);
+                    t = t_new;
+                    y = y_new;
+                }
+                if change_at.is_some_and(|c| t >= c) {
+                    self.plant.set_commands(sc.schedule[next_change].commands);
+                    next_change += 1;
+                    k1 = self.plant.derivative(&y);
+                }
+            }
+            stats.take(self.sample(t, &y));
+            on_sample(&stats.last);
+            progress(t / sc.duration_s);
+        }
+        Ok(stats.summary(t, stop))
+    }
+
+    /// The loop for any integrator, through [`integrate`]: one extra evaluation a step for
+    /// the envelope flags (an adaptive step's stages are not at its end).
+    fn run_general(
+        &mut self,
+        mut progress: impl FnMut(f64),
+        mut on_sample: impl FnMut(&Sample),
+    ) -> Result<Summary, IntegrationError> {
         let sc = self.scenario.clone();
         let mut integrator = sc.integrator;
-        let surfaced = Surfaced;
-        let depth = sc.stop_at_depth_m.map(DepthReached);
-        let mut stops: Vec<(StopReason, &dyn Event<STATE_LEN>)> = Vec::new();
-        if sc.stop_at_surface {
-            stops.push((StopReason::Surfaced, &surfaced));
-        }
-        if let Some(d) = &depth {
-            stops.push((StopReason::DepthReached(d.0), d));
-        }
-        let events: Vec<&dyn Event<STATE_LEN>> = stops.iter().map(|s| s.1).collect();
+        let stops = self.stop_events();
+        let events: Vec<&dyn Event<STATE_LEN>> = stops.iter().map(|s| s.1.as_ref()).collect();
 
         let mut t = 0.0;
         let mut y = self.initial_state();
         let mut next_change = 1;
         self.plant.set_commands(sc.schedule[0].commands);
         let n_samples = (sc.duration_s / sc.sample_interval_s - 1e-9).ceil() as usize;
-        let mut samples = Vec::with_capacity(n_samples + 1);
-        samples.push(self.sample(t, &y));
-        let (mut outside, mut clamped, mut steps) = (0.0, 0.0, 0u64);
+        let mut stats = Stats::new(self.sample(t, &y));
+        on_sample(&stats.last);
         let mut stop = StopReason::EndOfScenario;
 
         'samples: for k in 1..=n_samples {
@@ -213,19 +345,14 @@ impl Simulation {
                     seg_end,
                     &events,
                     |t0, t1, y1| {
-                        steps += 1;
                         let (_, obs) = plant.evaluate(y1);
-                        if obs.hydro.outside_envelope {
-                            outside += t1 - t0;
-                        }
-                        if obs.hydro.drag_clamped {
-                            clamped += t1 - t0;
-                        }
+                        stats.count_step(t1 - t0, &obs);
                     },
                 )?;
                 if let Some(i) = hit {
                     stop = stops[i].0;
-                    samples.push(self.sample(t, &y));
+                    stats.take(self.sample(t, &y));
+                    on_sample(&stats.last);
                     break 'samples;
                 }
                 if change_at.is_some_and(|c| t >= c) {
@@ -233,34 +360,20 @@ impl Simulation {
                     next_change += 1;
                 }
             }
-            samples.push(self.sample(t, &y));
+            stats.take(self.sample(t, &y));
+            on_sample(&stats.last);
             progress(t / sc.duration_s);
         }
-
-        let (lo, hi) = samples
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), s| {
-                let th = s.state[idx::THETA];
-                (lo.min(th), hi.max(th))
-            });
-        let last = *samples.last().expect("the initial sample is always there");
-        Ok(Run {
-            summary: Summary {
-                duration_s: t,
-                stop,
-                last,
-                pitch_min_rad: lo,
-                pitch_max_rad: hi,
-                time_outside_envelope_s: outside,
-                time_drag_clamped_s: clamped,
-                steps,
-            },
-            samples,
-        })
+        Ok(stats.summary(t, stop))
     }
 
     fn sample(&self, t: f64, y: &State) -> Sample {
         let (dy, obs) = self.plant.evaluate(y);
+        self.sample_from(t, y, &dy, &obs)
+    }
+
+    /// The sample at (t, y) from an evaluation of f there under the commands in force.
+    fn sample_from(&self, t: f64, y: &State, dy: &State, obs: &Observation) -> Sample {
         let c = self.plant.commands();
         Sample {
             t_s: t,
@@ -276,5 +389,87 @@ impl Simulation {
             bladder_command_m3: c.bladder_volume_m3,
             z_dot: dy[idx::Z],
         }
+    }
+}
+
+/// How many steps of `step_s` cover [start, end], and whether they are all whole steps (else
+/// the last is shorter). Whole to 1e-7 of a step, far above the round-off of t at the longest
+/// scenario (1e6 s: 1.2e-10 s), so a long run never grows sliver steps at its samples.
+pub(crate) fn segment_steps(start: f64, end: f64, step_s: f64) -> (u64, bool) {
+    let steps_f = (end - start) / step_s;
+    let n = ((steps_f - 1e-7).ceil() as u64).max(1);
+    (n, (steps_f - n as f64).abs() <= 1e-7)
+}
+
+/// What the summary accumulates while the samples go by.
+struct Stats {
+    last: Sample,
+    pitch_min_rad: f64,
+    pitch_max_rad: f64,
+    outside_s: f64,
+    clamped_s: f64,
+    steps: u64,
+}
+
+impl Stats {
+    fn new(first: Sample) -> Self {
+        let th = first.state[idx::THETA];
+        Self {
+            last: first,
+            pitch_min_rad: th,
+            pitch_max_rad: th,
+            outside_s: 0.0,
+            clamped_s: 0.0,
+            steps: 0,
+        }
+    }
+
+    #[inline]
+    fn count_step(&mut self, h: f64, obs_at_end: &Observation) {
+        self.steps += 1;
+        if obs_at_end.hydro.outside_envelope {
+            self.outside_s += h;
+        }
+        if obs_at_end.hydro.drag_clamped {
+            self.clamped_s += h;
+        }
+    }
+
+    fn take(&mut self, s: Sample) {
+        let th = s.state[idx::THETA];
+        self.pitch_min_rad = self.pitch_min_rad.min(th);
+        self.pitch_max_rad = self.pitch_max_rad.max(th);
+        self.last = s;
+    }
+
+    fn summary(&self, t: f64, stop: StopReason) -> Summary {
+        Summary {
+            duration_s: t,
+            stop,
+            last: self.last,
+            pitch_min_rad: self.pitch_min_rad,
+            pitch_max_rad: self.pitch_max_rad,
+            time_outside_envelope_s: self.outside_s,
+            time_drag_clamped_s: self.clamped_s,
+            steps: self.steps,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::segment_steps;
+
+    #[test]
+    fn segments_between_samples_are_whole_steps_at_any_time() {
+        // Samples every 0.1 s with 0.01 s steps: 10 whole steps between any two samples, up
+        // to the longest scenario, where a running sum of t would leave slivers.
+        for k in (1..10_000_000u64).step_by(9_973) {
+            let (a, b) = ((k - 1) as f64 * 0.1, k as f64 * 0.1);
+            assert_eq!(segment_steps(a, b, 0.01), (10, true), "sample {k} at {b} s");
+        }
+        // A command change inside a sample interval, off the step grid.
+        assert_eq!(segment_steps(20.0, 20.105, 0.01), (11, false));
+        assert_eq!(segment_steps(0.0, 0.005, 0.01), (1, false));
     }
 }

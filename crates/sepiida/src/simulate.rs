@@ -2,6 +2,7 @@
 //! a summary.
 
 mod figures;
+mod stream;
 mod summary;
 mod table;
 
@@ -10,7 +11,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
-use crate::output::{PROGRESS_STEPS, progress_bar, write_csv};
+use crate::output::{PROGRESS_STEPS, progress_bar};
 use anyhow::Context;
 use sepiida_report::{render_png, render_svg};
 use sepiida_sim::Simulation;
@@ -46,29 +47,29 @@ pub fn run(req: &Request) -> Result<ExitCode, Failure> {
         .with_context(|| format!("cannot create the output folder {}", out_dir.display()))
         .run_failed()?;
 
+    let csv_path = out_dir.join("timeseries.csv");
+    let mut sink =
+        stream::SampleSink::create(&csv_path, &vehicle, &scenario, req.plots).run_failed()?;
     let progress = progress_bar(format!("simulating {}", scenario.name));
     let started = Instant::now();
-    let result = Simulation::new(vehicle.clone(), scenario.clone()).run(|fraction| {
-        progress.set_position((fraction * PROGRESS_STEPS as f64).round() as u64);
-    });
+    let result = Simulation::new(vehicle.clone(), scenario.clone()).run_streaming(
+        |fraction| progress.set_position((fraction * PROGRESS_STEPS as f64).round() as u64),
+        |sample| sink.push(sample),
+    );
     let wall = started.elapsed();
     progress.finish_and_clear();
-    let run = result
+    let summary = result
         .with_context(|| format!("scenario {} failed", scenario.name))
         .run_failed()?;
-
-    let table = table::time_table(&run, &vehicle)
-        .context("cannot build the time series")
-        .run_failed()?;
-    let mut files = Vec::new();
+    let samples = sink.finish(&csv_path).run_failed()?;
+    let mut files = vec![csv_path];
     let mut figure_note = None;
 
-    let csv_path = out_dir.join("timeseries.csv");
-    write_csv(&table, &csv_path).run_failed()?;
-    files.push(csv_path);
-
     if req.plots {
-        let plot_table = figures::with_plot_columns(table, &run, &vehicle)
+        let table = table::time_table(&samples, &vehicle)
+            .context("cannot build the time series")
+            .run_failed()?;
+        let plot_table = figures::with_plot_columns(table, &samples, &vehicle)
             .context("cannot build the plotted series")
             .run_failed()?;
         let title = format!("{} ({})", scenario.title, vehicle.name);
@@ -104,7 +105,7 @@ pub fn run(req: &Request) -> Result<ExitCode, Failure> {
         scenario_origin: &scenario_origin,
         vehicle: &vehicle,
         vehicle_origin: &vehicle_origin,
-        summary: &run.summary,
+        summary: &summary,
         wall,
         figure_note: figure_note.as_deref(),
         files: &files,

@@ -3,7 +3,7 @@
 
 use sepiida_model::Vehicle;
 use sepiida_report::{Figure, Line, Panel, ReportError, TimeTable};
-use sepiida_sim::Run;
+use sepiida_sim::Sample;
 
 use super::table::REST_PITCH;
 
@@ -22,12 +22,12 @@ const GLIDE_PLOT: &str = "glide_path_at_speed";
 /// are not added at all, and [`depth_speed`] leaves out the panel rather than draw it empty.
 pub fn with_plot_columns(
     mut table: TimeTable,
-    run: &Run,
+    samples: &[Sample],
     vehicle: &Vehicle,
 ) -> Result<TimeTable, ReportError> {
     let min_speed = vehicle.hydro.envelope_min_speed_m_s;
-    let at_speed = |f: fn(&sepiida_sim::Sample) -> f64| -> Vec<f64> {
-        run.samples
+    let at_speed = |f: fn(&Sample) -> f64| -> Vec<f64> {
+        samples
             .iter()
             .map(|s| {
                 if s.speed_m_s >= min_speed {
@@ -38,7 +38,7 @@ pub fn with_plot_columns(
             })
             .collect()
     };
-    if run.samples.iter().any(|s| s.speed_m_s >= min_speed) {
+    if samples.iter().any(|s| s.speed_m_s >= min_speed) {
         table.push_column(ALPHA_PLOT, "deg", at_speed(|s| s.alpha_rad))?;
         table.push_column(GLIDE_PLOT, "deg", at_speed(|s| s.glide_path_rad))?;
     }
