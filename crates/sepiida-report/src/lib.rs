@@ -56,7 +56,8 @@ use std::path::PathBuf;
 
 pub use number::{CsvWriter, push_f64};
 pub use plot::{
-    Figure, Line, LineStyle, MAX_PANELS, PANEL_HEIGHT_PX, Panel, WIDTH_PX, render_png, render_svg,
+    Figure, Line, LineStyle, MAX_PANELS, PANEL_HEIGHT_PX, Panel, WIDTH_PX, register_font,
+    render_png, render_svg,
 };
 pub use table::{Column, TimeTable, csv_identifier};
 

@@ -225,7 +225,8 @@ pub fn render_svg(table: &TimeTable, fig: &Figure, path: &Path) -> Result<(), Re
 ///
 /// The generic family name is deliberate: the SVG then asks the viewer for "sans-serif",
 /// which every viewer has, while the PNG gets DejaVu without fontconfig.
-fn register_font(path: &Path) -> Result<(), ReportError> {
+/// Other crates that draw with plotters (sweep histograms) call it before drawing text.
+pub fn register_font(path: &Path) -> Result<(), ReportError> {
     static FONT: &[u8] = include_bytes!("../fonts/DejaVuSans.ttf");
     static REGISTERED: OnceLock<bool> = OnceLock::new();
     let ok = *REGISTERED.get_or_init(|| {

@@ -1,0 +1,255 @@
+//! One member: the base documents with the member's values set, run, and reduced to its
+//! metrics as the samples stream past (nothing of the time series is kept).
+
+use sepiida_fsw::Event;
+use sepiida_model::{Vehicle, idx};
+use sepiida_sim::sitl::{Sitl, SitlConfig, SitlEnd};
+use sepiida_sim::{Scenario, Simulation};
+use toml::Table;
+
+use crate::plan::Member;
+use crate::spec::{Base, Metric, MetricKind, Spec, Target, set_number};
+
+/// What a member that ran gives.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Outcome {
+    /// Why the run ended: `end of scenario`, `surfaced`, `complete`, `aborted and
+    /// surfaced`, `time cap`…
+    pub end: String,
+    /// When it ended (s).
+    pub end_time_s: f64,
+    /// The flight software's abort cause (SITL), if it aborted.
+    pub abort_cause: Option<String>,
+    /// When it aborted (s).
+    pub abort_time_s: Option<f64>,
+    /// Deepest depth over the samples (m).
+    pub max_depth_m: f64,
+    /// Time with |α| beyond α_max at speed (s; open-loop scenarios, at step resolution).
+    pub time_outside_envelope_s: Option<f64>,
+    /// The spec's metrics, in its order.
+    pub metrics: Vec<f64>,
+}
+
+/// One row of the results: a member and what it gave, or why it failed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MemberResult {
+    /// Index in the sweep.
+    pub member: u64,
+    /// Its seed.
+    pub seed: u64,
+    /// Its parameter values.
+    pub values: Vec<f64>,
+    /// Metrics, or the error that stopped it.
+    pub outcome: Result<Outcome, String>,
+}
+
+/// Run one member. Never panics and never fails as a whole: an invalid combination of
+/// values, a failed integration or a panic inside the model becomes the member's error.
+pub fn run_member(spec: &Spec, member: &Member) -> MemberResult {
+    let outcome =
+        std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| run_inner(spec, member)))
+            .unwrap_or_else(|panic| {
+                let text = panic
+                    .downcast_ref::<&str>()
+                    .map(|s| s.to_string())
+                    .or_else(|| panic.downcast_ref::<String>().cloned())
+                    .unwrap_or_default();
+                Err(format!("the simulator panicked: {text}"))
+            });
+    MemberResult {
+        member: member.index,
+        seed: member.seed,
+        values: member.values.clone(),
+        outcome,
+    }
+}
+
+fn run_inner(spec: &Spec, member: &Member) -> Result<Outcome, String> {
+    // Set the values in copies of the base documents.
+    let mut vehicle_doc: Option<Table> = None;
+    let mut base_doc: Option<Table> = None;
+    let mut params = spec.params.clone();
+    for (p, &v) in spec.parameters.iter().zip(&member.values) {
+        match &p.target {
+            Target::Vehicle(path) => set_number(
+                vehicle_doc.get_or_insert_with(|| spec.vehicle_doc.clone()),
+                path,
+                v,
+                p.integer,
+            ),
+            Target::Scenario(path) | Target::Mission(path) => set_number(
+                base_doc.get_or_insert_with(|| match &spec.base {
+                    Base::Scenario { doc, .. } | Base::Mission { doc, .. } => doc.clone(),
+                }),
+                path,
+                v,
+                p.integer,
+            ),
+            Target::FlightSoftware(name) => params
+                .set(name, v)
+                .map_err(|e| format!("{} = {v}: {e}", p.key))?,
+        }
+    }
+    let vehicle_text = toml::to_string(vehicle_doc.as_ref().unwrap_or(&spec.vehicle_doc))
+        .map_err(|e| format!("vehicle: {e}"))?;
+    let vehicle = Vehicle::from_toml_str(&vehicle_text).map_err(|e| format!("vehicle: {e}"))?;
+    let base_text =
+        |doc: &Table| toml::to_string(base_doc.as_ref().unwrap_or(doc)).map_err(|e| e.to_string());
+
+    let mut acc = Accumulator::new(&spec.metrics);
+    match &spec.base {
+        Base::Scenario { doc, .. } => {
+            let scenario = Scenario::from_toml_str(&base_text(doc)?, &vehicle)
+                .map_err(|e| format!("scenario: {e}"))?;
+            let rest_pitch = sepiida_sim::columns::has_rest_pitch(&vehicle);
+            let mut row = Vec::with_capacity(spec.columns.len());
+            let mut sim = Simulation::new(vehicle.clone(), scenario);
+            let summary = sim
+                .run_streaming(
+                    |_| {},
+                    |s| {
+                        sepiida_sim::columns::row(s, &vehicle, rest_pitch, &mut row);
+                        acc.push(&row, s.state[idx::Z]);
+                    },
+                )
+                .map_err(|e| format!("integration: {e}"))?;
+            Ok(Outcome {
+                end: summary.stop.to_string(),
+                end_time_s: summary.duration_s,
+                abort_cause: None,
+                abort_time_s: None,
+                max_depth_m: acc.max_depth_m,
+                time_outside_envelope_s: Some(summary.time_outside_envelope_s),
+                metrics: acc.finish(),
+            })
+        }
+        Base::Mission {
+            doc,
+            max_duration_s,
+            ..
+        } => {
+            let mission =
+                sepiida_fsw::Mission::from_toml_str(&base_text(doc)?, &vehicle, params.values())
+                    .map_err(|e| format!("mission: {e}"))?;
+            let mut cfg = SitlConfig::new(vehicle, mission, params);
+            cfg.seed = member.seed;
+            if let Some(cap) = max_duration_s {
+                cfg.max_duration_s = *cap;
+            }
+            let mut abort: Option<(String, f64)> = None;
+            let mut row = [0.0; crate::spec::SITL_COLUMNS.len()];
+            let mut t_end = 0.0;
+            let end = Sitl::new(cfg)
+                .run(|rec, truth| {
+                    let s = &truth.state;
+                    row = [
+                        truth.t_s,
+                        s[idx::X],
+                        s[idx::Z],
+                        s[idx::THETA].to_degrees(),
+                        truth.q.to_degrees(),
+                        s[idx::R_M] * 100.0,
+                        rec.mass_command_m * 100.0,
+                        s[idx::V_B] * 1e6,
+                        rec.reference.map_or(f64::NAN, |r| r.pitch_rad.to_degrees()),
+                        rec.depth.depth_m,
+                    ];
+                    acc.push(&row, s[idx::Z]);
+                    t_end = truth.t_s;
+                    if abort.is_none() {
+                        for e in &rec.events {
+                            if let Event::Abort(reason) = e {
+                                abort = Some((reason.to_string(), rec.t_s));
+                            }
+                        }
+                    }
+                })
+                .map_err(|e| format!("integration: {e}"))?;
+            let end = match end {
+                SitlEnd::Complete => "complete".to_string(),
+                SitlEnd::AbortedAndSurfaced(_) => "aborted and surfaced".to_string(),
+                SitlEnd::TimeCap(mode) => format!("time cap in {mode}"),
+            };
+            Ok(Outcome {
+                end,
+                end_time_s: t_end,
+                abort_cause: abort.as_ref().map(|a| a.0.clone()),
+                abort_time_s: abort.map(|a| a.1),
+                max_depth_m: acc.max_depth_m,
+                time_outside_envelope_s: None,
+                metrics: acc.finish(),
+            })
+        }
+    }
+}
+
+/// The metrics' running values.
+struct Accumulator<'a> {
+    metrics: &'a [Metric],
+    /// Per metric: the running value (last, min, max, sum or sum of squares).
+    value: Vec<f64>,
+    /// Per metric: how many samples counted.
+    count: Vec<u64>,
+    max_depth_m: f64,
+}
+
+impl<'a> Accumulator<'a> {
+    fn new(metrics: &'a [Metric]) -> Self {
+        let value = metrics
+            .iter()
+            .map(|m| match m.kind {
+                MetricKind::Min => f64::INFINITY,
+                MetricKind::Max => f64::NEG_INFINITY,
+                _ => 0.0,
+            })
+            .collect();
+        Accumulator {
+            metrics,
+            value,
+            count: vec![0; metrics.len()],
+            max_depth_m: f64::NEG_INFINITY,
+        }
+    }
+
+    #[inline]
+    fn push(&mut self, row: &[f64], depth_m: f64) {
+        self.max_depth_m = self.max_depth_m.max(depth_m);
+        for ((m, v), n) in self
+            .metrics
+            .iter()
+            .zip(&mut self.value)
+            .zip(&mut self.count)
+        {
+            let x = row[m.column];
+            match m.kind {
+                MetricKind::Final => *v = x,
+                MetricKind::Min => *v = v.min(x),
+                MetricKind::Max => *v = v.max(x),
+                MetricKind::Mean => *v += x,
+                MetricKind::RmsError => {
+                    let e = x - row[m.reference.expect("checked")];
+                    if e.is_nan() {
+                        continue;
+                    }
+                    *v += e * e;
+                }
+            }
+            *n += 1;
+        }
+    }
+
+    fn finish(self) -> Vec<f64> {
+        self.metrics
+            .iter()
+            .zip(self.value)
+            .zip(self.count)
+            .map(|((m, v), n)| match m.kind {
+                // No sample counted: no value.
+                _ if n == 0 => f64::NAN,
+                MetricKind::Mean => v / n as f64,
+                MetricKind::RmsError => (v / n as f64).sqrt(),
+                _ => v,
+            })
+            .collect()
+    }
+}
