@@ -13,6 +13,7 @@ mod output;
 mod scenarios;
 mod simulate;
 mod sitl;
+mod sweep;
 mod trim;
 
 use std::path::PathBuf;
@@ -91,6 +92,14 @@ enum Command {
     /// vehicle running `sepiida fly`, over MAVLink.
     #[command(after_help = gcs::EXIT_STATUS_HELP)]
     Gcs(gcs::GcsArgs),
+    /// Many runs: Monte Carlo and design sweeps of a scenario or a mission, on every core.
+    ///
+    /// Writes into the output folder: results.parquet (one row per member: its index, seed,
+    /// parameter values, how it ended, its metrics, or its error), summary.md (printed too)
+    /// and plots/ (a histogram per metric, a scatter per parameter and metric). With
+    /// --shard i/N only results-shard-i-of-N.parquet; `sepiida sweep merge` joins them.
+    #[command(after_help = EXIT_STATUS_HELP)]
+    Sweep(sweep::SweepArgs),
 }
 
 #[derive(Debug, Args)]
@@ -146,6 +155,7 @@ fn main() -> ExitCode {
         Command::Mission(a) => sitl::mission_cmd::run(a),
         Command::Fly(a) => sepiida_onboard::run(a),
         Command::Gcs(a) => gcs::run(a),
+        Command::Sweep(a) => sweep::run(a),
     };
     failure::report_exit(result)
 }
