@@ -8,3 +8,4 @@ mod gcs_e2e;
 mod gcs_pymavlink;
 mod hull_cli;
 mod sitl_cli;
+mod sweep_cli;
