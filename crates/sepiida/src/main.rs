@@ -15,6 +15,7 @@ mod output;
 mod scenarios;
 mod simulate;
 mod sitl;
+mod sweep;
 mod trim;
 
 use std::path::PathBuf;
@@ -100,6 +101,14 @@ enum Command {
     /// to Slocum or Seaglider dives), with standard errors, correlations and residual plots.
     #[command(after_help = EXIT_STATUS_HELP)]
     Ident(ident::IdentArgs),
+    /// Many runs: Monte Carlo and design sweeps of a scenario or a mission, on every core.
+    ///
+    /// Writes into the output folder: results.parquet (one row per member: its index, seed,
+    /// parameter values, how it ended, its metrics, or its error), summary.md (printed too)
+    /// and plots/ (a histogram per metric, a scatter per parameter and metric). With
+    /// --shard i/N only results-shard-i-of-N.parquet; `sepiida sweep merge` joins them.
+    #[command(after_help = EXIT_STATUS_HELP)]
+    Sweep(sweep::SweepArgs),
 }
 
 #[derive(Debug, Args)]
@@ -157,6 +166,7 @@ fn main() -> ExitCode {
         Command::Gcs(a) => gcs::run(a),
         Command::Log(a) => log_recover::run(a),
         Command::Ident(a) => ident::run(a),
+        Command::Sweep(a) => sweep::run(a),
     };
     failure::report_exit(result)
 }

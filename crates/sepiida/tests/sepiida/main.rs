@@ -25,3 +25,4 @@ mod resume;
 mod sitl_cli;
 mod sitl_faults;
 mod stock_clients;
+mod sweep_cli;
