@@ -11,7 +11,7 @@ use sepiida_fsw::params::Registry;
 use sepiida_model::Vehicle;
 
 use crate::failure::{Classify, Failure};
-use crate::params_file;
+use sepiida_onboard::params_file;
 
 /// One `--param NAME=VALUE`.
 #[derive(Debug, Clone, PartialEq)]
@@ -105,7 +105,7 @@ mod tests {
             value: 9.0,
         }];
         let e = load_params(None, &sets).unwrap_err();
-        let text = format!("{:#}", e.error());
+        let text = format!("{:#}", e);
         assert!(text.contains("PIT_KP"), "{text}");
         assert!(text.contains("[0, 2] m/rad"), "{text}");
     }
