@@ -78,3 +78,32 @@ def simulate(
     vehicle_toml: Optional[str] = None,
 ) -> Tuple[Dict[str, npt.NDArray[np.float64]], Dict[str, str], RunSummary]: ...
 def scenarios() -> List[str]: ...
+
+_Column = Union[npt.NDArray[np.float64], npt.NDArray[np.uint64], List[Optional[str]]]
+_SpecInfo = Dict[str, object]
+
+def sweep(
+    spec: Optional[_Path] = None,
+    *,
+    spec_toml: Optional[str] = None,
+    base_dir: Optional[_Path] = None,
+    shard: Optional[Tuple[int, int]] = None,
+    threads: Optional[int] = None,
+    out: Optional[_Path] = None,
+) -> Tuple[Dict[str, _Column], _SpecInfo]: ...
+def read_sweep(
+    path: _Path,
+    spec: Optional[_Path] = None,
+    *,
+    spec_toml: Optional[str] = None,
+    base_dir: Optional[_Path] = None,
+) -> Tuple[Dict[str, _Column], _SpecInfo]: ...
+def merge_sweep(
+    inputs: List[_Path],
+    out: _Path,
+    spec: Optional[_Path] = None,
+    *,
+    spec_toml: Optional[str] = None,
+    base_dir: Optional[_Path] = None,
+) -> int: ...
+def shard_ranges(members: int, count: int) -> List[Tuple[int, int]]: ...

@@ -2,7 +2,7 @@
 //!
 //! Each function reads its inputs the way the `sepiida` command line does (a vehicle file or
 //! the built-in paper vehicle; a scenario file, a built-in scenario name, or the Fig. 15
-//! staircase), runs the Rust code with the GIL released, and only then builds Python
+//! staircase; a sweep spec), runs the Rust code with the GIL released, and only then builds Python
 //! objects. The plain-Python package around it (`python/sepiida/`) adds the pandas helper
 //! and the documentation; the type stubs are `sepiida/_sepiida.pyi`.
 //!
@@ -10,6 +10,8 @@
 //! allowed range, and prefix them with the file they came from, as the CLI does:
 //! invalid input is `ValueError`, an unreadable file `OSError`, a run that fails
 //! `RuntimeError`.
+
+mod sweep;
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -358,6 +360,10 @@ fn _sepiida(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(trim, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(scenarios, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::merge_sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::read_sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::shard_ranges, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -1,0 +1,71 @@
+"""trim: the numbers `sepiida trim` prints, and its refusals as ValueError."""
+
+from __future__ import annotations
+
+import re
+
+import pytest
+
+import sepiida
+from conftest import run_cli
+
+
+def cli_numbers(text: str) -> dict[str, float]:
+    # "  angle of attack α    4.2 deg" → {"angle of attack α": 4.2}
+    out = {}
+    for line in text.splitlines():
+        m = re.match(r"^  (\S.*?)\s{2,}(-?\d+(?:\.\d+)?)", line)
+        if m:
+            out[m.group(1)] = float(m.group(2))
+    return out
+
+
+def decimals(x: float, n: int) -> float:
+    return float(f"{x:.{n}f}")
+
+
+@pytest.mark.parametrize("angle,speed", [(-30.0, 0.3), (25.0, 0.2), (-45.0, 0.5)])
+def test_trim_matches_the_cli(cli, angle, speed):
+    text = run_cli(
+        cli, "trim", "--glide-angle", str(angle), "--speed", str(speed), ok_codes=(0, 3)
+    )
+    printed = cli_numbers(text)
+    g = sepiida.trim(angle, speed)
+    # Each value at the precision the CLI prints it.
+    assert printed["glide path ξ"] == decimals(g.glide_path_deg, 1)
+    assert printed["speed V"] == decimals(g.speed_m_s, 3)
+    assert printed["angle of attack α"] == decimals(g.angle_of_attack_deg, 1)
+    assert printed["pitch θ"] == decimals(g.pitch_deg, 1)
+    assert printed["net heaviness m0"] == decimals(g.net_heaviness_kg, 3)
+    assert printed["bladder volume"] == decimals(g.bladder_cm3, 1)
+    assert printed["r_p1"] == decimals(g.r_p1_cm, 2)
+    assert printed["r_m"] == decimals(g.r_m_cm, 2)
+    assert printed["PWM"] == decimals(g.pwm, 1)
+    assert printed["horizontal speed"] == decimals(g.horizontal_speed_m_s, 3)
+    assert printed["vertical speed"] == decimals(g.vertical_speed_m_s, 3)
+    shortfalls = [l[len("NOT FLYABLE: ") :] for l in text.splitlines() if l.startswith("NOT FLYABLE: ")]
+    assert g.shortfalls == shortfalls
+    assert g.flyable == (not shortfalls)
+
+
+def test_steady_glide_balances_weight_and_pitch():
+    # θ = ξ + α, and the vertical and horizontal speeds make up V.
+    g = sepiida.trim(-30.0, 0.3)
+    assert g.pitch_deg == pytest.approx(g.glide_path_deg + g.angle_of_attack_deg, abs=1e-12)
+    assert (g.horizontal_speed_m_s**2 + g.vertical_speed_m_s**2) ** 0.5 == pytest.approx(0.3)
+    assert g.net_heaviness_kg > 0, "a descending glide needs a heavy vehicle"
+    up = sepiida.trim(30.0, 0.3)
+    assert up.net_heaviness_kg == pytest.approx(-g.net_heaviness_kg, rel=1e-9)
+
+
+def test_a_glide_the_vehicle_cannot_fly_comes_back_with_its_shortfalls():
+    g = sepiida.trim(-30.0, 1.5)
+    assert not g.flyable
+    assert any("bladder" in s or "stroke" in s for s in g.shortfalls), g.shortfalls
+
+
+def test_an_impossible_request_raises_value_error_with_the_range():
+    with pytest.raises(ValueError, match=r"speed \(m/s\) = 20 is out of range: allowed \(0, 10\] m/s"):
+        sepiida.trim(-30.0, 20.0)
+    with pytest.raises(ValueError, match="cannot fly level"):
+        sepiida.trim(0.0, 0.3)
