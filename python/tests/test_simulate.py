@@ -103,12 +103,15 @@ def test_the_gil_is_released_while_rust_runs(tmp_path, repo):
     # A long run in a thread; meanwhile this thread keeps taking timestamps. Were the GIL
     # held during the run, there would be one gap as long as the run itself.
     text = (repo / "scenarios" / "paper" / "fig15-pwm-staircase.toml").read_text()
+    assert "duration_s = 500.0" in text
+    # 2000 s: long enough that a stall of the whole run stands out from scheduler noise.
+    text = text.replace("duration_s = 500.0", "duration_s = 2000.0")
     start = time.perf_counter()
     sepiida.simulate(scenario_toml=text)
     one_run = time.perf_counter() - start
 
     def worker():
-        for _ in range(4):
+        for _ in range(2):
             sepiida.simulate(scenario_toml=text)
 
     t = threading.Thread(target=worker)

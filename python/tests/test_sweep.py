@@ -51,8 +51,8 @@ def test_rows_and_columns(whole):
 
 def test_python_writes_the_bytes_the_cli_writes(small_spec, whole, cli, tmp_path):
     _, py_file = whole
-    cli_file = tmp_path / "cli.parquet"
-    run_cli(cli, "sweep", str(small_spec), "--out", str(cli_file))
+    run_cli(cli, "sweep", str(small_spec), "--out", str(tmp_path), "--no-plots")
+    cli_file = tmp_path / "results.parquet"
     assert cli_file.read_bytes() == py_file.read_bytes()
     back = sepiida.read_sweep(cli_file, small_spec)
     assert back.equals(whole[0])
