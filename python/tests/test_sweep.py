@@ -119,3 +119,21 @@ def test_frame_has_one_row_per_member(whole):
     frame = whole[0].to_pandas()
     assert len(frame) == 12
     assert list(frame.columns) == list(whole[0].columns)
+
+
+def test_equals_sees_one_changed_bit(whole):
+    rows, _ = whole
+    columns = dict(rows.columns)
+    changed = columns["pitch_max_deg"].copy()
+    changed[5] = np.nextafter(changed[5], np.inf)
+    columns["pitch_max_deg"] = changed
+    other = sepiida.SweepResult(
+        columns=columns,
+        name=rows.name,
+        members=rows.members,
+        parameters=rows.parameters,
+        metrics=rows.metrics,
+        spec_text=rows.spec_text,
+    )
+    assert not rows.equals(other)
+    assert rows.equals(sepiida.SweepResult(**{**rows.__dict__, "columns": dict(rows.columns)}))

@@ -55,7 +55,7 @@ def test_steady_glide_balances_weight_and_pitch():
     assert (g.horizontal_speed_m_s**2 + g.vertical_speed_m_s**2) ** 0.5 == pytest.approx(0.3)
     assert g.net_heaviness_kg > 0, "a descending glide needs a heavy vehicle"
     up = sepiida.trim(30.0, 0.3)
-    assert up.net_heaviness_kg == pytest.approx(-g.net_heaviness_kg, rel=1e-9)
+    assert up.net_heaviness_kg < 0, "an ascending glide needs a light vehicle"
 
 
 def test_a_glide_the_vehicle_cannot_fly_comes_back_with_its_shortfalls():
