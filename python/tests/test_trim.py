@@ -10,18 +10,20 @@ import sepiida
 from conftest import run_cli
 
 
-def cli_numbers(text: str) -> dict[str, float]:
-    # "  angle of attack α    4.2 deg" → {"angle of attack α": 4.2}
+def cli_numbers(text: str) -> dict[str, str]:
+    # "  angle of attack α    4.21 deg" → {"angle of attack α": "4.21"}
     out = {}
     for line in text.splitlines():
         m = re.match(r"^  (\S.*?)\s{2,}(-?\d+(?:\.\d+)?)", line)
         if m:
-            out[m.group(1)] = float(m.group(2))
+            out[m.group(1)] = m.group(2)
     return out
 
 
-def decimals(x: float, n: int) -> float:
-    return float(f"{x:.{n}f}")
+def same_as_printed(printed: str, value: float) -> bool:
+    # The value rounded to as many decimals as the CLI printed reads the same.
+    places = len(printed.split(".")[1]) if "." in printed else 0
+    return f"{value:.{places}f}" == printed
 
 
 @pytest.mark.parametrize("angle,speed", [(-30.0, 0.3), (25.0, 0.2), (-45.0, 0.5)])
@@ -32,17 +34,17 @@ def test_trim_matches_the_cli(cli, angle, speed):
     printed = cli_numbers(text)
     g = sepiida.trim(angle, speed)
     # Each value at the precision the CLI prints it.
-    assert printed["glide path ξ"] == decimals(g.glide_path_deg, 1)
-    assert printed["speed V"] == decimals(g.speed_m_s, 3)
-    assert printed["angle of attack α"] == decimals(g.angle_of_attack_deg, 1)
-    assert printed["pitch θ"] == decimals(g.pitch_deg, 1)
-    assert printed["net heaviness m0"] == decimals(g.net_heaviness_kg, 3)
-    assert printed["bladder volume"] == decimals(g.bladder_cm3, 1)
-    assert printed["r_p1"] == decimals(g.r_p1_cm, 2)
-    assert printed["r_m"] == decimals(g.r_m_cm, 2)
-    assert printed["PWM"] == decimals(g.pwm, 1)
-    assert printed["horizontal speed"] == decimals(g.horizontal_speed_m_s, 3)
-    assert printed["vertical speed"] == decimals(g.vertical_speed_m_s, 3)
+    assert same_as_printed(printed["glide path ξ"], g.glide_path_deg), "glide path ξ"
+    assert same_as_printed(printed["speed V"], g.speed_m_s), "speed V"
+    assert same_as_printed(printed["angle of attack α"], g.angle_of_attack_deg), "angle of attack α"
+    assert same_as_printed(printed["pitch θ"], g.pitch_deg), "pitch θ"
+    assert same_as_printed(printed["net heaviness m0"], g.net_heaviness_kg), "net heaviness m0"
+    assert same_as_printed(printed["bladder volume"], g.bladder_cm3), "bladder volume"
+    assert same_as_printed(printed["r_p1"], g.r_p1_cm), "r_p1"
+    assert same_as_printed(printed["r_m"], g.r_m_cm), "r_m"
+    assert same_as_printed(printed["PWM"], g.pwm), "PWM"
+    assert same_as_printed(printed["horizontal speed"], g.horizontal_speed_m_s), "horizontal speed"
+    assert same_as_printed(printed["vertical speed"], g.vertical_speed_m_s), "vertical speed"
     shortfalls = [l[len("NOT FLYABLE: ") :] for l in text.splitlines() if l.startswith("NOT FLYABLE: ")]
     assert g.shortfalls == shortfalls
     assert g.flyable == (not shortfalls)
