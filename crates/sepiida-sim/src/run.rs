@@ -127,6 +127,12 @@ pub struct Summary {
     pub time_drag_clamped_s: f64,
     /// Integration steps taken.
     pub steps: u64,
+    /// Shallowest depth of the run (m, at sample resolution); negative: above the surface.
+    pub shallowest_depth_m: f64,
+    /// The first sample above the surface (z < −1 µm), if any (s). The open-loop model has no
+    /// free surface: it treats the water as unbounded, so a scenario without
+    /// `stop.surfaced` flies on through z = 0 as if still submerged. Reported, not hidden.
+    pub first_above_surface_s: Option<f64>,
 }
 
 /// A finished run: samples and summary.
@@ -401,6 +407,11 @@ pub(crate) fn segment_steps(start: f64, end: f64, step_s: f64) -> (u64, bool) {
     (n, (steps_f - n as f64).abs() <= 1e-7)
 }
 
+/// How far above z = 0 a sample must be to count as above the surface (m): a surface stop
+/// lands on z = 0 to the event tolerance (1e-9 s, well under a micrometre at glider speeds)
+/// and is at the surface, not above it.
+const ABOVE_SURFACE_M: f64 = 1e-6;
+
 /// What the summary accumulates while the samples go by.
 struct Stats {
     last: Sample,
@@ -409,6 +420,8 @@ struct Stats {
     outside_s: f64,
     clamped_s: f64,
     steps: u64,
+    shallowest_m: f64,
+    first_above_s: Option<f64>,
 }
 
 impl Stats {
@@ -421,6 +434,8 @@ impl Stats {
             outside_s: 0.0,
             clamped_s: 0.0,
             steps: 0,
+            shallowest_m: first.state[idx::Z],
+            first_above_s: (first.state[idx::Z] < -ABOVE_SURFACE_M).then_some(first.t_s),
         }
     }
 
@@ -439,6 +454,11 @@ impl Stats {
         let th = s.state[idx::THETA];
         self.pitch_min_rad = self.pitch_min_rad.min(th);
         self.pitch_max_rad = self.pitch_max_rad.max(th);
+        let z = s.state[idx::Z];
+        self.shallowest_m = self.shallowest_m.min(z);
+        if z < -ABOVE_SURFACE_M && self.first_above_s.is_none() {
+            self.first_above_s = Some(s.t_s);
+        }
         self.last = s;
     }
 
@@ -452,6 +472,8 @@ impl Stats {
             time_outside_envelope_s: self.outside_s,
             time_drag_clamped_s: self.clamped_s,
             steps: self.steps,
+            shallowest_depth_m: self.shallowest_m,
+            first_above_surface_s: self.first_above_s,
         }
     }
 }

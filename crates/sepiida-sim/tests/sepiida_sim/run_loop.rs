@@ -122,3 +122,48 @@ fn a_stop_event_ends_the_stream_on_the_crossing() {
         last.state[idx::Z]
     );
 }
+
+/// The open-loop model has no free surface. Fig. 15's staircase with the bladder 100 cm³
+/// past neutral (a Monte Carlo member light by 0.1 kg) rises from 3 m without a surface
+/// stop and flies on above z = 0; the summary says so (it is not hidden), and the same
+/// scenario with `stop.surfaced` stops at z = 0 instead.
+#[test]
+fn a_run_through_the_surface_is_reported_and_can_be_stopped() {
+    let v = Vehicle::from_toml_str(PAPER_VEHICLE_TOML).unwrap();
+    let light = paper_scenarios::FIG15.replace("volume_cm3 = 500.0", "volume_cm3 = 600.0");
+    assert_ne!(light, paper_scenarios::FIG15);
+    let sc = Scenario::from_toml_str(&light, &v).unwrap();
+    assert!(!sc.stop_at_surface);
+    let open = Simulation::new(v.clone(), sc.clone()).run(|_| {}).unwrap();
+    let s = &open.summary;
+    let first = s
+        .first_above_surface_s
+        .expect("Fig. 15 goes above the surface");
+    let sample = open
+        .samples
+        .iter()
+        .find(|x| x.state[idx::Z] < -1e-6)
+        .unwrap();
+    assert_eq!(first, sample.t_s);
+    let shallowest = open
+        .samples
+        .iter()
+        .map(|x| x.state[idx::Z])
+        .fold(f64::INFINITY, f64::min);
+    assert_eq!(s.shallowest_depth_m, shallowest);
+    assert!(shallowest < -1.0, "{shallowest}");
+
+    let mut stopped = sc.clone();
+    stopped.stop_at_surface = true;
+    let run = Simulation::new(v.clone(), stopped).run(|_| {}).unwrap();
+    assert_eq!(run.summary.stop, StopReason::Surfaced);
+    assert_eq!(run.summary.first_above_surface_s, None);
+    assert!(run.summary.last.state[idx::Z].abs() < 1e-6);
+    assert!(run.summary.duration_s <= first);
+
+    // The paper's own Fig. 15 (neutral) stays submerged and reports nothing.
+    let sc = Scenario::from_toml_str(paper_scenarios::FIG15, &v).unwrap();
+    let s = Simulation::new(v, sc).run(|_| {}).unwrap().summary;
+    assert!(s.shallowest_depth_m > 0.0, "{}", s.shallowest_depth_m);
+    assert_eq!(s.first_above_surface_s, None);
+}

@@ -378,3 +378,67 @@ fn sitl_runs_are_deterministic() {
     let b = fly(&yo(), Registry::default(), &["leak@100"], 5);
     assert_eq!(a.records, b.records);
 }
+
+/// After an abort the simulated vehicle rises, surfaces, and floats: `sepiida fly --sim`
+/// keeps stepping the same plant (`Sitl::step`) long after the lockstep runner would have
+/// stopped at the surface. Ten minutes later it is still at z = 0, at rest, with a finite
+/// pitch. (The surface hold once kept the horizontal velocity and the buoyancy excess, and
+/// the state went non-finite about 2 s after surfacing nose-up.)
+#[test]
+fn after_an_abort_the_vehicle_floats_at_the_surface_for_minutes() {
+    let params = Registry::default();
+    // An abort deep in a yo, and one near the surface early in the sine, both as `fly
+    // --sim` runs them: an idle start, the mission loaded and started as over the link.
+    for (mission, depth_m, abort_s) in [
+        ("yo-2-8m.toml", 3.0, 60.0),
+        ("pitch-sine-pid.toml", 3.0, 0.5),
+    ] {
+        let v = vehicle();
+        let m = Mission::from_toml_str(&mission_file(mission), &v, params.values()).unwrap();
+        let mut sitl = Sitl::new(SitlConfig::idle(v, params.clone(), depth_m));
+        sitl.flight_software().load_mission(m).unwrap();
+        sitl.flight_software().start_mission().unwrap();
+        while sitl.time_s() < abort_s {
+            sitl.step().unwrap();
+        }
+        sitl.flight_software().abort();
+        let mut surfaced_s = None;
+        let (mut max_z, mut max_pitch) = (f64::NEG_INFINITY, f64::NEG_INFINITY);
+        loop {
+            let (_, t) = sitl
+                .step()
+                .unwrap_or_else(|e| panic!("{mission}: {e} (surfaced at {surfaced_s:?} s)"));
+            assert!(t.state.iter().all(|x| x.is_finite()), "{mission}: {t:?}");
+            match surfaced_s {
+                None if t.state[idx::Z] <= 0.0 => surfaced_s = Some(t.t_s),
+                None => assert!(t.t_s < abort_s + 300.0, "{mission}: never surfaced"),
+                Some(s) => {
+                    max_z = max_z.max(t.state[idx::Z]);
+                    max_pitch = max_pitch.max(t.state[idx::THETA].to_degrees());
+                    // At the surface: held at z = 0, at most numerical chatter below it.
+                    let z = t.state[idx::Z];
+                    assert!(
+                        (-1e-9..1e-6).contains(&z),
+                        "{mission}: left the surface, {t:?}"
+                    );
+                    // Floating, not drifting off: the surface hold stops translation.
+                    assert!(t.v1.hypot(t.v3) < 1e-3, "{mission}: moving, {t:?}");
+                    // Nose up, as bladder full and mass aft put it, never past vertical.
+                    let pitch_deg = t.state[idx::THETA].to_degrees();
+                    assert!((0.0..90.0).contains(&pitch_deg), "{mission}: {t:?}");
+                    if t.t_s >= s + 600.0 {
+                        // Settled: the pitch oscillation has died out.
+                        assert!(t.q.abs() < 1e-3, "{mission}: still swinging, {t:?}");
+                        break;
+                    }
+                }
+            }
+        }
+        eprintln!("{mission}: surfaced {surfaced_s:?} max z {max_z:e} max pitch {max_pitch}");
+        assert_eq!(
+            sitl.flight_software().mode().name(),
+            "SURFACED",
+            "{mission}"
+        );
+    }
+}

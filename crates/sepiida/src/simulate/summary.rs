@@ -107,6 +107,17 @@ pub fn text(i: &Inputs) -> String {
             s.time_drag_clamped_s
         ),
     );
+    // The open-loop model has no free surface (docs/model.md): say when a run went through it.
+    if let Some(t) = s.first_above_surface_s {
+        line(
+            "above the surface",
+            &format!(
+                "from {t:.1} s, shallowest {:.2} m: the open-loop model has no surface and \
+                 treats the water as unbounded (set stop.surfaced = true to stop at z = 0)",
+                s.shallowest_depth_m
+            ),
+        );
+    }
     if let Some(note) = i.figure_note {
         line("figure note", note);
     }
