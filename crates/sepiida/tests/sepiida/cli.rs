@@ -175,6 +175,51 @@ fn simulate_runs_a_builtin_scenario_by_name() {
     }
 }
 
+/// The open-loop model has no free surface: a run that rises through z = 0 without a
+/// surface stop flies on as if submerged, and the summary says so; with `stop.surfaced` it
+/// stops at z = 0 and says nothing.
+#[test]
+fn a_run_above_the_surface_is_named_in_the_summary() {
+    let dir = Scratch::new("above-surface");
+    let fig15 = fs::read_to_string(PAPER_SCENARIOS[0]).unwrap();
+    // 100 cm³ past neutral: 0.1 kg light, it rises from 3 m.
+    let light = edit_once(&fig15, "volume_cm3 = 500.0", "volume_cm3 = 600.0");
+    let stopped = format!("{light}\n[stop]\nsurfaced = true\n");
+    for (name, text, above) in [
+        ("light.toml", light.as_str(), true),
+        ("light-stopped.toml", stopped.as_str(), false),
+        ("fig15.toml", fig15.as_str(), false),
+    ] {
+        let path = dir.write(name, text);
+        let out = dir.path().join(name.replace(".toml", ""));
+        let o = sepiida(
+            &[
+                "simulate",
+                path.to_str().unwrap(),
+                "--no-plots",
+                "--out",
+                out.to_str().unwrap(),
+            ],
+            dir.path(),
+        );
+        assert_status(&o, 0);
+        let text = stdout(&o);
+        assert_eq!(text.contains("above the surface"), above, "{name}:\n{text}");
+        if above {
+            let line = text
+                .lines()
+                .find(|l| l.starts_with("above the surface"))
+                .unwrap();
+            assert!(line.contains("no surface"), "{line}");
+            assert!(line.contains("stop.surfaced"), "{line}");
+            assert!(
+                number_after(line.split("shallowest").nth(1).unwrap(), "") < -1.0,
+                "{line}"
+            );
+        }
+    }
+}
+
 #[test]
 fn a_file_wins_over_the_builtin_of_its_name() {
     let dir = Scratch::new("file-wins");
