@@ -36,9 +36,11 @@ fn missions() -> Vec<(String, String)> {
 }
 
 /// When the fault strikes: 30 s in, except in `mass-steps`, whose own abrupt steps end it at
-/// 15 s (PITCH_ENVELOPE, docs/model.md §8), so its faults strike at 2 s.
+/// 15 s (PITCH_ENVELOPE, docs/model.md §8), and `ident-vehicle`, whose staircase tips the
+/// vehicle past the default PIT_LIMIT within its first 30 s (it is meant to be flown
+/// tethered with the limit raised): their faults strike at 2 s.
 fn strike_s(mission: &str) -> f64 {
-    if mission == "mass-steps.toml" {
+    if matches!(mission, "mass-steps.toml" | "ident-vehicle.toml") {
         2.0
     } else {
         30.0
