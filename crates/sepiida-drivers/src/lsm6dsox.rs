@@ -1,7 +1,7 @@
 //! LSM6DSOX 6-axis IMU (ST), register-level over I2C.
 //!
 //! Why this part rather than the BNO055 the paper era used: the Pi's I2C controller corrupts
-//! transfers with devices that stretch the clock, and the BNO055 does (docs/research §2.2);
+//! transfers with devices that stretch the clock, and the BNO055 does (docs/deployment.md, "I2C clock stretching");
 //! the LSM6DSOX never stretches, so it runs on the hardware I2C bus at 400 kHz. It has no
 //! on-chip fusion, which we do not need: the flight software's own pitch estimator takes
 //! accelerometer x/z and gyro y. It is on common breakout boards (Adafruit 4438, SparkFun)

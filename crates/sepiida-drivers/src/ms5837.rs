@@ -2,7 +2,7 @@
 //!
 //! Our own driver: the published `ms5837` crate reads the ADC without waiting for the
 //! conversion, drops the datasheet's 2^21 and 2^13 divisors and knows only the 30BA
-//! (docs/research/rust-ecosystem.md §2.2).
+//! (docs/decisions.md, "What the crate survey found").
 //!
 //! ## Not blocking the 50 Hz loop
 //! A conversion at OSR 8192 takes up to 18.08 ms and a sample needs two (D1 pressure, D2

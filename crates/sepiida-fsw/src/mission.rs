@@ -64,11 +64,14 @@ fn positive(key: &str, v: f64, hi: f64, unit: &str) -> Result<f64, MissionError>
 // ---------------------------------------------------------------------------------------
 // The file as written.
 
+/// The file with each step still a plain table. The steps are read one by one
+/// ([`read_step`]) so that a mistyped value inside one is named by its key: through an
+/// internally tagged enum serde loses the key, and the parser can only point at `[[step]]`.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct MissionFile {
     mission: MetaSection,
-    step: Vec<StepFile>,
+    step: Vec<toml::Table>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -81,8 +84,10 @@ struct MetaSection {
     tare_at_start: bool,
 }
 
+/// One step as written, keyed by its `kind` (externally tagged: [`read_step`] moves the
+/// `kind` value out to be the key, which keeps the field names in serde's errors).
 #[derive(Debug, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
 enum StepFile {
     PwmStaircase {
         from_pwm: f64,
@@ -254,6 +259,43 @@ pub struct Mission {
 const CM: f64 = 0.01;
 const CM3: f64 = 1e-6;
 
+/// Step `i` of the file, typed; errors name the step, its line, its kind and the key.
+fn read_step(i: usize, mut table: toml::Table, text: &str) -> Result<StepFile, MissionError> {
+    let at = step_line(text, i).map_or(String::new(), |line| format!(" (line {line})"));
+    let kind = match table.remove("kind") {
+        Some(toml::Value::String(kind)) => kind,
+        Some(other) => {
+            return Err(MissionError::Parse(format!(
+                "step[{i}]{at}: `kind` = {other} is not a step kind (a string, e.g. \"yo\")"
+            )));
+        }
+        None => {
+            return Err(MissionError::Parse(format!(
+                "step[{i}]{at}: missing field `kind`"
+            )));
+        }
+    };
+    let tagged: toml::Table = [(kind.clone(), toml::Value::Table(table))]
+        .into_iter()
+        .collect();
+    tagged.try_into::<StepFile>().map_err(|e| {
+        // "invalid type: …\nin `yo.cycles`": on one line, the key without the kind.
+        let message = e.to_string();
+        let message = message.trim_end().replace('\n', " ");
+        let message = message.replace(&format!("`{kind}."), "`");
+        MissionError::Parse(format!("step[{i}]{at}, kind `{kind}`: {message}"))
+    })
+}
+
+/// The line (from 1) of the `i`-th `[[step]]` header, when the steps are written as tables.
+fn step_line(text: &str, i: usize) -> Option<usize> {
+    text.lines()
+        .enumerate()
+        .filter(|(_, l)| l.trim() == "[[step]]")
+        .nth(i)
+        .map(|(n, _)| n + 1)
+}
+
 impl Mission {
     /// Parse and validate a mission's text against the vehicle and the parameters in force.
     pub fn from_toml_str(
@@ -282,9 +324,9 @@ impl Mission {
         }
         let steps = file
             .step
-            .iter()
+            .into_iter()
             .enumerate()
-            .map(|(i, s)| validate_step(i, s, vehicle, params))
+            .map(|(i, table)| validate_step(i, &read_step(i, table, text)?, vehicle, params))
             .collect::<Result<Vec<_>, _>>()?;
         let (time_limit_s, tare_at_start) = (m.time_limit_s, m.tare_at_start);
         Ok(Mission {

@@ -1,8 +1,8 @@
-//! Planar equations of motion in momentum (Kirchhoff) form, model spec §3.
+//! Planar equations of motion in momentum (Kirchhoff) form, docs/model.md §2.
 //!
 //! State: position (x, z), pitch θ, the body-frame momenta (p1, p3, π2) of hull + fluid +
 //! movable mass, the stroke position r_m of the movable mass and the bladder volume V_b. The
-//! actuators are servos (model spec §5), so ṙ_p is a function of the state and the command:
+//! actuators are servos (docs/model.md §4), so ṙ_p is a function of the state and the command:
 //! the internal actuator force never has to be computed, and the momenta stay continuous when
 //! a command steps (the velocities jump instead, as they physically do).
 
@@ -166,7 +166,7 @@ impl Plant {
         y
     }
 
-    /// Servo rate of the movable mass: first-order approach, rate-limited (model spec §5).
+    /// Servo rate of the movable mass: first-order approach, rate-limited (docs/model.md §4).
     fn mass_rate(&self, r_m: f64) -> f64 {
         let s = &self.vehicle.movable;
         ((self.commands.mass_position_m - r_m) / s.time_constant_s)
@@ -197,7 +197,7 @@ impl Plant {
         )
     }
 
-    /// Body velocities (v1, v3, q) from the momenta (model spec §3 step 1). The (1,2) entry of
+    /// Body velocities (v1, v3, q) from the momenta (docs/model.md §2 step 1). The (1,2) entry of
     /// the mass matrix is zero, so the Schur complement on q gives the solution in closed form.
     #[inline]
     fn velocities(&self, y: &State, mass_rate: f64) -> (f64, f64, f64) {
@@ -273,7 +273,7 @@ impl Plant {
         (dy, obs)
     }
 
-    /// Mechanical energy (J) of model spec §3: kinetic energy of body, fluid and movable mass
+    /// Mechanical energy (J) of docs/model.md §2: kinetic energy of body, fluid and movable mass
     /// plus the potential of gravity and buoyancy. Conserved when the hydrodynamics are off and
     /// the actuators are still.
     pub fn energy(&self, y: &State) -> f64 {

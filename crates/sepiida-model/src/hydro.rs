@@ -32,7 +32,7 @@ impl HydroCoefficients {
     ///
     /// The lift acts perpendicular to the velocity, so only the drag and the moment exchange
     /// energy with the flow; D is never negative, which keeps the forces from doing positive
-    /// work on the vehicle (model spec §4: a model must never create energy).
+    /// work on the vehicle (docs/model.md §3: a model must never create energy).
     pub fn loads(&self, v1: f64, v3: f64, q: f64) -> HydroLoads {
         let v_sq = v1 * v1 + v3 * v3;
         // q damping is independent of V: it is the only damping of a vehicle at rest.

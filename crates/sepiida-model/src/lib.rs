@@ -1,6 +1,6 @@
 //! Planar dynamics of a buoyancy-driven underwater glider with a movable mass and a ballast
 //! bladder: the model of the Sepiida vehicle (Garcia Rangel et al., Robotica 2021) after
-//! Leonard & Graver (IEEE JOE 2001), as fixed by `shared/docs/model-spec.md`.
+//! Leonard & Graver (IEEE JOE 2001), as specified in the repository's `docs/model.md`.
 //!
 //! Pure `f64`, no I/O: the vehicle description and its validation ([`Vehicle`]), the
 //! hydrodynamic loads with the envelope rule ([`HydroCoefficients::loads`]), the equations of
@@ -36,5 +36,5 @@ pub use vehicle::{
 /// without a vehicle file at hand.
 pub const PAPER_VEHICLE_TOML: &str = include_str!("../../../vehicles/sepiida.toml");
 
-/// The ROGUE check vehicle (`vehicles/rogue.toml`, model spec §8).
+/// The ROGUE check vehicle (`vehicles/rogue.toml`, docs/model.md §5).
 pub const ROGUE_VEHICLE_TOML: &str = include_str!("../../../vehicles/rogue.toml");

@@ -1,4 +1,4 @@
-//! Steady glide (trim), model spec §8 after Leonard & Graver 2001.
+//! Steady glide (trim), docs/model.md §5 after Leonard & Graver 2001.
 //!
 //! Given the glide-path angle ξ and the speed V, the steady wings-level glide has a unique
 //! angle of attack α (the force balance perpendicular and along the path), a net heaviness m0

@@ -27,7 +27,7 @@ pub enum VehicleError {
     },
 }
 
-/// A fixed point mass, e.g. trim lead giving bottom-heaviness (model spec §2, m_w at r_w).
+/// A fixed point mass, e.g. trim lead giving bottom-heaviness (docs/model.md §2, m_w at r_w).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PointMass {
     /// Mass (kg).
@@ -56,7 +56,7 @@ pub struct MovableMassSpec {
 }
 
 impl MovableMassSpec {
-    /// r_p1, the mass position forward of CB, for a stroke position r_m (model spec §5: the
+    /// r_p1, the mass position forward of CB, for a stroke position r_m (docs/model.md §4: the
     /// mid-stroke is level trim).
     pub fn r_p1(&self, r_m: f64) -> f64 {
         r_m - 0.5 * self.stroke_m
@@ -89,7 +89,7 @@ impl MovableMassSpec {
     }
 }
 
-/// The ballast bladder and its pump (model spec §5).
+/// The ballast bladder and its pump (docs/model.md §4).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BladderSpec {
     /// Largest bladder volume (m³); the smallest is 0.
@@ -119,7 +119,7 @@ pub struct HydroCoefficients {
     pub k_m0: f64,
     /// K_M (kg/rad).
     pub k_m: f64,
-    /// K_q (kg·s/rad), multiplies q·V² (model spec §4).
+    /// K_q (kg·s/rad), multiplies q·V² (docs/model.md §3).
     pub k_q: f64,
     /// K_Ω1 (N·m·s/rad), speed-independent linear pitch damping.
     pub k_omega1: f64,
@@ -200,13 +200,13 @@ impl Vehicle {
         file.validate()
     }
 
-    /// m_h = m_total − m̄ − m_w: the mass centred at CB (model spec §2).
+    /// m_h = m_total − m̄ − m_w: the mass centred at CB (docs/model.md §2).
     pub fn hull_mass_kg(&self) -> f64 {
         self.mass_total_kg - self.movable.mass_kg - self.offset_mass.mass_kg
     }
 
     /// V_hull, the displaced volume without the bladder (m³), derived so that the vehicle is
-    /// neutral at the bladder's neutral volume (model spec §5).
+    /// neutral at the bladder's neutral volume (docs/model.md §4).
     pub fn hull_volume_m3(&self) -> f64 {
         self.mass_total_kg / self.water_density_kg_m3 - self.bladder.neutral_m3
     }
@@ -224,7 +224,7 @@ impl Vehicle {
     }
 
     /// Pitch at rest in still water for a stroke position and bladder volume: the angle where
-    /// the gravity and buoyancy torques about CB cancel (model spec §7: atan(−r_p1/r_p3) for
+    /// the gravity and buoyancy torques about CB cancel (docs/model.md §7: atan(−r_p1/r_p3) for
     /// the bare movable mass). `None` when the vehicle is not bottom-heavy, so that no stable
     /// rest exists.
     pub fn rest_pitch_rad(&self, r_m: f64, bladder_m3: f64) -> Option<f64> {

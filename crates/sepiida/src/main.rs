@@ -1,6 +1,6 @@
 //! `sepiida`: the one binary of the Sepiida glider software.
 //!
-//! Thin by design (shared/docs/architecture.md): argument parsing, file I/O and the wiring of
+//! Thin by design (docs/architecture.md): argument parsing, file I/O and the wiring of
 //! `sepiida-model`, `sepiida-sim` and `sepiida-report`. The physics and the validation of
 //! every input live in those libraries; this crate names the file an error came from and
 //! maps it to an exit status.
@@ -96,7 +96,8 @@ enum Command {
 #[derive(Debug, Args)]
 struct SimulateArgs {
     /// Scenario file (TOML), or the name of a built-in paper scenario, e.g.
-    /// fig18-mass-steps (`sepiida scenarios` lists them); a file of that name wins.
+    /// fig18-mass-steps or its prefix fig18 (`sepiida scenarios` lists them); a file of that
+    /// name wins.
     /// Without it, the built-in Fig. 15 PWM staircase runs.
     #[arg(value_name = "FILE|NAME")]
     scenario: Option<PathBuf>,

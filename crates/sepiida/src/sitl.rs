@@ -220,7 +220,10 @@ pub fn run(a: SitlArgs) -> Result<ExitCode, Failure> {
             None => format!("SITL {} ({})", mission.name, vehicle.name),
         };
         for (stem, figure) in [
-            ("pitch", report::pitch(&title)),
+            (
+                "pitch",
+                report::pitch(&title, rows.iter().any(|r| r.reference_rad.is_some())),
+            ),
             ("depth", report::depth(&title)),
         ] {
             let png = out_dir.join(format!("{stem}.png"));

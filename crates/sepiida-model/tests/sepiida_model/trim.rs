@@ -1,4 +1,4 @@
-//! The steady-glide solver against the published ROGUE glides (model spec §8, Leonard &
+//! The steady-glide solver against the published ROGUE glides (docs/model.md §5, Leonard &
 //! Graver 2001) and against the vehicle's limits.
 
 use sepiida_model::{

@@ -104,7 +104,7 @@ fn energy_is_conserved_with_the_bladder_off_centre_when_locked() {
 
 #[test]
 fn pitch_at_rest_settles_to_atan_of_the_mass_offset() {
-    // Static balance of the mass torque: θ = atan(−r_p1 / r_p3) (model spec §7).
+    // Static balance of the mass torque: θ = atan(−r_p1 / r_p3) (docs/model.md §7).
     let v = paper();
     for pwm in [3.0, 5.0, 9.0, 14.0, 17.0, 22.0] {
         let (r_m, _) = v.movable.position_for_pwm(pwm);

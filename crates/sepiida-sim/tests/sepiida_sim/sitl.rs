@@ -342,10 +342,20 @@ fn every_example_mission_validates_and_flies() {
     for name in names {
         let f = fly(&mission_file(&name), Registry::default(), &[], 1);
         match (name.as_str(), &f.end) {
-            // The paper's abrupt 0 → 10.16 cm steps overshoot past the 70° pitch limit in the
-            // model (docs/model.md §8): the supervisor ends the routine, as it should.
+            // The paper's abrupt mass steps overshoot past the 70° pitch limit in the model
+            // (docs/model.md §8): the supervisor ends the routine, as it should, in its
+            // first step, as the mission file's comment says.
             ("mass-steps.toml", SitlEnd::AbortedAndSurfaced(r)) => {
-                assert_eq!(r.code(), "PITCH_ENVELOPE")
+                assert_eq!(r.code(), "PITCH_ENVELOPE");
+                let at = f
+                    .records
+                    .iter()
+                    .position(|r| r.events.iter().any(|e| matches!(e, Event::Abort(_))))
+                    .expect("the abort is recorded");
+                // The abort record itself has left the step; the cycle before was in it.
+                assert_eq!(f.records[at - 1].step, Some(0), "aborts in the first step");
+                let t_s = f.records[at].t_s;
+                assert!((10.0..20.0).contains(&t_s), "{t_s}");
             }
             (_, SitlEnd::Complete) => {}
             (n, other) => panic!("{n}: {other:?}"),
@@ -355,6 +365,15 @@ fn every_example_mission_validates_and_flies() {
             "{name}: lockstep never misses a deadline"
         );
     }
+}
+
+#[test]
+fn mass_steps_complete_with_the_tank_test_pitch_limits_of_their_comment() {
+    let mut params = Registry::default();
+    params.set("PIT_LIMIT", 89.0).unwrap();
+    params.set("PIT_LIMIT_T", 60.0).unwrap();
+    let f = fly(&mission_file("mass-steps.toml"), params, &[], 1);
+    assert!(matches!(f.end, SitlEnd::Complete), "{:?}", f.end);
 }
 
 #[test]

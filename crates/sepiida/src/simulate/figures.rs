@@ -17,7 +17,7 @@ const GLIDE_PLOT: &str = "glide_path_at_speed";
 /// α = atan2(v3, v1) is noise when the vehicle barely moves (the paper's runs are all at
 /// rest): it swings through ±180° at a few mm/s and would drown the panel. Below the
 /// vehicle's `envelope_min_speed_m_s`, the speed under which the model itself stops counting
-/// α (model spec §4), the plotted α and ξ are left out (NaN breaks the line); the CSV keeps
+/// α (docs/model.md §3), the plotted α and ξ are left out (NaN breaks the line); the CSV keeps
 /// every value. When no sample reaches that speed (the paper's at-rest runs) the columns
 /// are not added at all, and [`depth_speed`] leaves out the panel rather than draw it empty.
 pub fn with_plot_columns(

@@ -1,7 +1,7 @@
 //! The run's samples as a table with units: what `timeseries.csv` holds.
 //!
 //! Units are the ones a person reads (cm, cm³, deg), as in the vehicle and scenario files;
-//! the CSV header carries them (`pitch_deg`, `r_m_cm`, …). Signs follow the model spec §2:
+//! the CSV header carries them (`pitch_deg`, `r_m_cm`, …). Signs follow docs/model.md §1:
 //! depth positive down, pitch nose up positive, glide-path angle negative when descending.
 
 use sepiida_model::{Vehicle, idx};

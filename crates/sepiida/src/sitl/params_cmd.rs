@@ -108,6 +108,30 @@ fn list(registry: &Registry) -> String {
     out
 }
 
+/// The line (from 1) that sets the parameter a refusal names (`` `PIT_KD` = 99 refused…``).
+fn entry_line(text: &str, refusal: &str) -> Option<usize> {
+    let name = refusal.strip_prefix('`')?.split('`').next()?;
+    text.lines()
+        .position(|l| {
+            l.trim_start()
+                .strip_prefix(name)
+                .is_some_and(|rest| rest.trim_start().starts_with('='))
+        })
+        .map(|n| n + 1)
+}
+
+/// A parameter file is flat `NAME = value` lines; one with `[tables]` is another kind of
+/// file (a vehicle or mission file, most likely), and the parser's "expected a number" does
+/// not say so.
+fn not_a_parameter_file_hint(text: &str) -> &'static str {
+    if text.lines().any(|l| l.trim_start().starts_with('[')) {
+        "\nhint: a parameter file holds only `NAME = value` lines (`sepiida params list`), no \
+         [tables]; this looks like a vehicle or mission file"
+    } else {
+        ""
+    }
+}
+
 fn check(file: &std::path::Path) -> Result<ExitCode, Failure> {
     let what = format!("parameter file {}", file.display());
     let text = std::fs::read_to_string(file)
@@ -136,9 +160,20 @@ fn check(file: &std::path::Path) -> Result<ExitCode, Failure> {
             // A TOML syntax error is one multi-line message from the parser, with the line;
             // otherwise the registry has joined the refused entries with "; ".
             if message.contains('\n') {
-                return Err(anyhow!("{what}: {}", message.trim_end())).bad_input();
+                return Err(anyhow!(
+                    "{what}: {}{}",
+                    message.trim_end(),
+                    not_a_parameter_file_hint(&text)
+                ))
+                .bad_input();
             }
-            let entries: Vec<String> = message.split("; ").map(|e| format!("  {e}")).collect();
+            let entries: Vec<String> = message
+                .split("; ")
+                .map(|e| match entry_line(&text, e) {
+                    Some(line) => format!("  line {line}: {e}"),
+                    None => format!("  {e}"),
+                })
+                .collect();
             let n = entries.len();
             Err(anyhow!(
                 "{what}: {n} {} refused:\n{}",

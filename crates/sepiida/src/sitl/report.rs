@@ -60,20 +60,20 @@ pub fn time_table(rows: &[Row]) -> Result<TimeTable, ReportError> {
 const TIME_AXIS: &str = "time t (s)";
 
 /// Reference, estimate, truth, in that order: each drawn over the one before, the truth on
-/// top.
-pub fn pitch(title: &str) -> Figure {
+/// top. The reference only when a pitch controller ran at some time (`has_reference`):
+/// an open-loop run (mass steps) would list a "reference" in the legend with no line.
+pub fn pitch(title: &str, has_reference: bool) -> Figure {
+    let mut pitch_lines = Vec::new();
+    if has_reference {
+        pitch_lines.push(Line::dashed("pitch_reference", "reference"));
+    }
+    pitch_lines.push(Line::solid("pitch_estimate", "estimated"));
+    pitch_lines.push(Line::solid("pitch_true", "true"));
     Figure {
         title: title.to_owned(),
         x_label: TIME_AXIS.into(),
         panels: vec![
-            Panel::new(
-                "pitch θ (deg)",
-                vec![
-                    Line::dashed("pitch_reference", "reference"),
-                    Line::solid("pitch_estimate", "estimated"),
-                    Line::solid("pitch_true", "true"),
-                ],
-            ),
+            Panel::new("pitch θ (deg)", pitch_lines),
             Panel::new(
                 "movable mass r_m (cm)",
                 vec![
@@ -109,5 +109,23 @@ pub fn depth(title: &str) -> Figure {
                 ],
             ),
         ],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn labels(f: &Figure) -> Vec<String> {
+        f.panels[0].lines.iter().map(|l| l.label.clone()).collect()
+    }
+
+    #[test]
+    fn the_reference_is_drawn_only_when_there_is_one() {
+        assert_eq!(
+            labels(&pitch("t", true)),
+            ["reference", "estimated", "true"]
+        );
+        assert_eq!(labels(&pitch("t", false)), ["estimated", "true"]);
     }
 }

@@ -35,6 +35,16 @@ pub fn parse_param_set(text: &str) -> Result<ParamSet, String> {
     })
 }
 
+/// For a name that is a parameter's in other letter case: the hint to write it as such.
+fn case_hint(name: &str) -> String {
+    let upper = name.to_ascii_uppercase();
+    if upper != name && sepiida_fsw::params::SPECS.iter().any(|s| s.name == upper) {
+        format!("\nhint: parameter names are upper case: {upper}")
+    } else {
+        String::new()
+    }
+}
+
 /// The parameters in force, and where they came from (for the summary).
 pub fn load_params(file: Option<&Path>, sets: &[ParamSet]) -> Result<(Registry, String), Failure> {
     let (mut registry, mut origin) = match file {
@@ -47,7 +57,7 @@ pub fn load_params(file: Option<&Path>, sets: &[ParamSet]) -> Result<(Registry, 
     for s in sets {
         registry
             .set(&s.name, s.value)
-            .map_err(|e| anyhow!("--param {}={}: {e}", s.name, s.value))
+            .map_err(|e| anyhow!("--param {}={}: {e}{}", s.name, s.value, case_hint(&s.name)))
             .bad_input()?;
     }
     if !sets.is_empty() {

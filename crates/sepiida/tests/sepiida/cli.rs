@@ -192,8 +192,9 @@ fn a_file_wins_over_the_builtin_of_its_name() {
 fn unknown_scenario_name_lists_the_builtins() {
     let dir = Scratch::new("unknown-name");
     let err = simulate_fails(&["fig99-nothing"], &dir);
+    // A bare word is a name: it is not called a file.
     assert!(
-        err.starts_with("error: scenario file fig99-nothing: cannot read the file"),
+        err.starts_with("error: scenario fig99-nothing: no built-in scenario of that name"),
         "{err}"
     );
     let hint = err
@@ -209,6 +210,30 @@ fn unknown_scenario_name_lists_the_builtins() {
         assert!(hint.contains(name), "{name} not in {hint}");
     }
     assert!(hint.contains("sepiida scenarios"), "{hint}");
+}
+
+#[test]
+fn a_prefix_names_the_one_builtin_it_starts() {
+    let dir = Scratch::new("prefix");
+    let o = sepiida(&["simulate", "fig15", "--no-plots"], dir.path());
+    assert_status(&o, 0);
+    assert!(
+        stdout(&o).contains("scenarios/paper/fig15-pwm-staircase.toml"),
+        "{}",
+        stdout(&o)
+    );
+}
+
+#[test]
+fn a_mission_given_to_simulate_points_to_sitl() {
+    let dir = Scratch::new("mission-to-simulate");
+    let mission = concat!(env!("CARGO_MANIFEST_DIR"), "/../../missions/yo-2-8m.toml");
+    let err = simulate_fails(&[mission], &dir);
+    assert!(
+        err.contains("hint: this is a mission for the flight software"),
+        "{err}"
+    );
+    assert!(err.contains(&format!("`sepiida sitl {mission}`")), "{err}");
 }
 
 #[test]

@@ -402,8 +402,49 @@ fn params_check_lists_every_refused_entry() {
         e.starts_with("error: parameter file bad.toml: 2 entries refused"),
         "{e}"
     );
-    assert!(e.contains("\n  `PIT_KP` = 9 refused"), "{e}");
+    // A range error names its line; the unknown name has none to give (FOO is line 2, but
+    // the refusal does not quote a key).
+    assert!(e.contains("\n  line 1: `PIT_KP` = 9 refused"), "{e}");
     assert!(e.contains("\n  no parameter named `FOO`"), "{e}");
+}
+
+#[test]
+fn params_check_on_a_vehicle_file_says_what_a_parameter_file_is() {
+    let dir = Scratch::new("params-vehicle");
+    let vehicle = concat!(env!("CARGO_MANIFEST_DIR"), "/../../vehicles/sepiida.toml");
+    let e = refused(&["params", "check", vehicle], &dir);
+    assert!(e.contains("expected a number"), "{e}");
+    assert!(
+        e.contains("hint: a parameter file holds only `NAME = value` lines"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_parameter_in_lower_case_gets_the_upper_case_name() {
+    let dir = Scratch::new("param-case");
+    let e = refused(
+        &["sitl", &mission("yo-2-8m.toml"), "--param", "pit_kp=0.3"],
+        &dir,
+    );
+    assert!(e.contains("no parameter named `pit_kp`"), "{e}");
+    assert!(
+        e.contains("hint: parameter names are upper case: PIT_KP"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_mistyped_value_inside_a_step_names_the_step_and_the_key() {
+    let dir = Scratch::new("step-type");
+    let text = fs::read_to_string(mission("dive-and-surface.toml"))
+        .unwrap()
+        .replacen("duration_s = 20.0", "duration_s = \"twenty\"", 1);
+    dir.write("m.toml", &text);
+    let e = refused(&["mission", "check", "m.toml"], &dir);
+    assert!(e.contains("kind `wait`"), "{e}");
+    assert!(e.contains("in `duration_s`"), "{e}");
+    assert!(e.contains("(line "), "{e}");
 }
 
 #[test]
