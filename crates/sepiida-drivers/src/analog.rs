@@ -10,7 +10,7 @@
 use crate::bus::BusError;
 use embedded_hal::delay::DelayNs;
 use embedded_hal::i2c::I2c;
-use sepiida_fsw::hal::{Battery, DeviceError};
+use sepiida_fsw::hal::{Battery, Device, DeviceError};
 use std::cell::RefCell;
 use std::rc::Rc;
 use thiserror::Error;
@@ -53,7 +53,7 @@ pub enum AdcError {
 }
 
 impl AdcError {
-    fn to_device(&self, device: &'static str) -> DeviceError {
+    fn to_device(&self, device: Device) -> DeviceError {
         match self {
             AdcError::Bus { .. } => DeviceError::NoAnswer {
                 device,
@@ -228,10 +228,10 @@ impl<I2C: I2c> BatteryMonitor<I2C> {
 impl<I2C: I2c> Battery for BatteryMonitor<I2C> {
     fn voltage(&mut self) -> Result<f64, DeviceError> {
         let mut adc = self.adc.borrow_mut();
-        adc.poll().map_err(|e| e.to_device("battery"))?;
+        adc.poll().map_err(|e| e.to_device(Device::Battery))?;
         let v = adc
             .volts(self.channel)
-            .map_err(|e| e.to_device("battery"))?;
+            .map_err(|e| e.to_device(Device::Battery))?;
         Ok(v * self.divider_ratio)
     }
 }

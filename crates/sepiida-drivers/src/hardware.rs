@@ -13,7 +13,7 @@ use embedded_hal::delay::DelayNs;
 use embedded_hal::digital::{InputPin, OutputPin};
 use embedded_hal::i2c::I2c;
 use embedded_hal::pwm::SetDutyCycle;
-use sepiida_fsw::hal::{Clock, Devices, LeakDetector, MassActuator};
+use sepiida_fsw::hal::{Clock, Device, Devices, LeakDetector, MassActuator};
 use std::fmt;
 
 /// The opened buses and pins, one handle per device (on Linux several `I2cdev`s on the same
@@ -140,8 +140,8 @@ pub enum Status {
 /// One device's result.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Check {
-    /// "pressure", "imu", "mass", "pump", "leak", "battery" (the flight software's names).
-    pub device: &'static str,
+    /// Which device.
+    pub device: Device,
     /// Outcome.
     pub status: Status,
     /// What was found, in words.
@@ -156,7 +156,7 @@ pub struct SelfTestReport {
 }
 
 impl SelfTestReport {
-    fn push(&mut self, device: &'static str, status: Status, detail: impl Into<String>) {
+    fn push(&mut self, device: Device, status: Status, detail: impl Into<String>) {
         self.checks.push(Check {
             device,
             status,
@@ -170,8 +170,8 @@ impl SelfTestReport {
     }
 
     /// The devices with a fault, each once, in test order.
-    pub fn faulty_devices(&self) -> Vec<&'static str> {
-        let mut d: Vec<&'static str> = Vec::new();
+    pub fn faulty_devices(&self) -> Vec<Device> {
+        let mut d: Vec<Device> = Vec::new();
         for c in self.checks.iter().filter(|c| c.status == Status::Fault) {
             if !d.contains(&c.device) {
                 d.push(c.device);
@@ -180,8 +180,14 @@ impl SelfTestReport {
         d
     }
 
+    /// The faulty devices' names, comma-separated, for messages.
+    pub fn faulty_list(&self) -> String {
+        let names: Vec<&str> = self.faulty_devices().iter().map(|d| d.name()).collect();
+        names.join(", ")
+    }
+
     /// The check of `device` with the worst status.
-    pub fn worst(&self, device: &str) -> Option<&Check> {
+    pub fn worst(&self, device: Device) -> Option<&Check> {
         let rank = |s: Status| match s {
             Status::Ok => 0,
             Status::Warning => 1,
@@ -207,7 +213,7 @@ impl fmt::Display for SelfTestReport {
         if self.arming_allowed() {
             write!(f, "arming allowed")
         } else {
-            write!(f, "arming refused: {}", self.faulty_devices().join(", "))
+            write!(f, "arming refused: {}", self.faulty_list())
         }
     }
 }
@@ -244,10 +250,10 @@ where
     let sensor = &mut hw.pressure.sensor;
     let name = sensor.model().name();
     match sensor.init(delay) {
-        Err(e) => r.push("pressure", Status::Fault, e.to_string()),
+        Err(e) => r.push(Device::Pressure, Status::Fault, e.to_string()),
         Ok(prom) => {
             r.push(
-                "pressure",
+                Device::Pressure,
                 Status::Ok,
                 format!("{name} at 0x{:02X}: PROM CRC ok", ms5837::ADDRESS),
             );
@@ -255,7 +261,7 @@ where
                 && m != sensor.model()
             {
                 r.push(
-                    "pressure",
+                    Device::Pressure,
                     Status::Warning,
                     format!(
                         "device file says {name} but the PROM version says {}",
@@ -264,9 +270,9 @@ where
                 );
             }
             match sensor.measure_blocking(delay, hw.clock.now_s()) {
-                Err(e) => r.push("pressure", Status::Fault, e.to_string()),
+                Err(e) => r.push(Device::Pressure, Status::Fault, e.to_string()),
                 Ok(s) if !(SURFACE_PA.0..=SURFACE_PA.1).contains(&s.pressure_pa) => r.push(
-                    "pressure",
+                    Device::Pressure,
                     Status::Fault,
                     format!(
                         "{name}: {:.1} hPa is not a surface pressure ({:.0}–{:.0} hPa expected before arming)",
@@ -276,7 +282,7 @@ where
                     ),
                 ),
                 Ok(s) => r.push(
-                    "pressure",
+                    Device::Pressure,
                     Status::Ok,
                     format!("{name}: {:.1} hPa, {:.2} °C", s.pressure_pa / 100.0, s.temperature_c),
                 ),
@@ -286,21 +292,21 @@ where
 
     // IMU: identity, then gravity and rest.
     match hw.imu.init(delay) {
-        Err(e) => r.push("imu", Status::Fault, e.to_string()),
+        Err(e) => r.push(Device::Imu, Status::Fault, e.to_string()),
         Ok(()) => {
             r.push(
-                "imu",
+                Device::Imu,
                 Status::Ok,
                 format!("LSM6DSOX at 0x{:02X}: WHO_AM_I ok", hw.imu.address()),
             );
             match hw.imu.read_body() {
-                Err(e) => r.push("imu", Status::Fault, e.to_string()),
+                Err(e) => r.push(Device::Imu, Status::Fault, e.to_string()),
                 Ok(s) => {
                     let g = s.accel_m_s2.iter().map(|a| a * a).sum::<f64>().sqrt();
                     let w = s.gyro_rad_s.iter().map(|a| a * a).sum::<f64>().sqrt();
                     if !(GRAVITY_M_S2.0..=GRAVITY_M_S2.1).contains(&g) {
                         r.push(
-                            "imu",
+                            Device::Imu,
                             Status::Fault,
                             format!(
                                 "accelerometer reads |a| = {g:.2} m/s² at rest, expected {}–{} (gravity)",
@@ -309,13 +315,13 @@ where
                         );
                     } else if w > REST_RATE_RAD_S {
                         r.push(
-                            "imu",
+                            Device::Imu,
                             Status::Fault,
                             format!("gyro reads {:.1} °/s at rest", w.to_degrees()),
                         );
                     } else {
                         r.push(
-                            "imu",
+                            Device::Imu,
                             Status::Ok,
                             format!("|a| = {g:.2} m/s², |ω| = {:.2} °/s", w.to_degrees()),
                         );
@@ -328,12 +334,12 @@ where
     // ADC (battery and potentiometer): one blocking scan.
     let adc_result = hw.adc.borrow_mut().measure_all_blocking(delay);
     if let Err(e) = &adc_result {
-        r.push("battery", Status::Fault, e.to_string());
+        r.push(Device::Battery, Status::Fault, e.to_string());
     } else {
         match hw.battery.latest_v() {
-            Err(e) => r.push("battery", Status::Fault, e.to_string()),
+            Err(e) => r.push(Device::Battery, Status::Fault, e.to_string()),
             Ok(v) if v < cfg.battery.min_voltage_v => r.push(
-                "battery",
+                Device::Battery,
                 Status::Fault,
                 format!(
                     "{v:.2} V is below the {:.2} V arming minimum",
@@ -341,14 +347,14 @@ where
                 ),
             ),
             Ok(v) if v > cfg.battery.max_voltage_v => r.push(
-                "battery",
+                Device::Battery,
                 Status::Fault,
                 format!(
                     "{v:.2} V is above {:.2} V: divider ratio or wiring wrong",
                     cfg.battery.max_voltage_v
                 ),
             ),
-            Ok(v) => r.push("battery", Status::Ok, format!("{v:.2} V")),
+            Ok(v) => r.push(Device::Battery, Status::Ok, format!("{v:.2} V")),
         }
     }
 
@@ -356,7 +362,7 @@ where
     let target = match (&adc_result, hw.mass.measured_m()) {
         (_, Ok(None)) => {
             r.push(
-                "mass",
+                Device::Mass,
                 Status::Ok,
                 "no position feedback fitted: commanding mid-stroke",
             );
@@ -364,7 +370,7 @@ where
         }
         (Ok(()), Ok(Some(x))) => {
             r.push(
-                "mass",
+                Device::Mass,
                 Status::Ok,
                 format!("potentiometer reads r_m = {:.2} cm", x * 100.0),
             );
@@ -372,14 +378,14 @@ where
         }
         (Err(e), Ok(Some(_))) => {
             r.push(
-                "mass",
+                Device::Mass,
                 Status::Fault,
                 format!("position feedback unavailable: {e}"),
             );
             None
         }
         (_, Err(e)) => {
-            r.push("mass", Status::Fault, e.to_string());
+            r.push(Device::Mass, Status::Fault, e.to_string());
             None
         }
     };
@@ -387,36 +393,36 @@ where
     let target = target.unwrap_or(0.5 * cfg.mass.calibration.stroke_m);
     match hw.mass.command_position(target) {
         Ok(()) => r.push(
-            "mass",
+            Device::Mass,
             Status::Ok,
             format!("PWM output written ({:.2} cm)", target * 100.0),
         ),
-        Err(e) => r.push("mass", Status::Fault, e.to_string()),
+        Err(e) => r.push(Device::Mass, Status::Fault, e.to_string()),
     }
 
     // Pump: outputs writable (stop), end stops consistent, volume referenced.
     match hw.pump.stop() {
-        Ok(()) => r.push("pump", Status::Ok, "stopped (enable output written)"),
-        Err(e) => r.push("pump", Status::Fault, e.to_string()),
+        Ok(()) => r.push(Device::Pump, Status::Ok, "stopped (enable output written)"),
+        Err(e) => r.push(Device::Pump, Status::Fault, e.to_string()),
     }
     match hw.pump.end_stops() {
-        Err(e) => r.push("pump", Status::Fault, e.to_string()),
+        Err(e) => r.push(Device::Pump, Status::Fault, e.to_string()),
         Ok(s) if s.full == Some(true) && s.empty == Some(true) => r.push(
-            "pump",
+            Device::Pump,
             Status::Fault,
             "both end stops read closed: a bladder cannot be full and empty (wiring or polarity)",
         ),
         Ok(s) => {
             use sepiida_fsw::hal::BallastPump;
             match hw.pump.volume() {
-                Err(e) => r.push("pump", Status::Fault, e.to_string()),
+                Err(e) => r.push(Device::Pump, Status::Fault, e.to_string()),
                 Ok(v) if hw.pump.referenced() => r.push(
-                    "pump",
+                    Device::Pump,
                     Status::Ok,
                     format!("bladder at an end stop: {:.0} cm³", v * 1e6),
                 ),
                 Ok(v) => r.push(
-                    "pump",
+                    Device::Pump,
                     Status::Warning,
                     format!(
                         "no end stop closed{}: bladder volume assumed {:.0} cm³ until one closes",
@@ -438,7 +444,7 @@ where
         match hw.leak.leak() {
             Ok(w) => wet = Some(w),
             Err(e) => {
-                r.push("leak", Status::Fault, e.to_string());
+                r.push(Device::Leak, Status::Fault, e.to_string());
                 wet = None;
                 break;
             }
@@ -446,11 +452,11 @@ where
     }
     match wet {
         Some(true) => r.push(
-            "leak",
+            Device::Leak,
             Status::Fault,
             format!("probe wet ({} consecutive reads high)", hw.leak.samples()),
         ),
-        Some(false) => r.push("leak", Status::Ok, "dry"),
+        Some(false) => r.push(Device::Leak, Status::Ok, "dry"),
         None => {}
     }
 

@@ -5,7 +5,7 @@
 //! direction, so one glitch neither raises nor clears a leak.
 
 use embedded_hal::digital::InputPin;
-use sepiida_fsw::hal::{DeviceError, LeakDetector};
+use sepiida_fsw::hal::{Device, DeviceError, LeakDetector};
 
 /// The leak probe.
 pub struct LeakProbe<IN> {
@@ -40,7 +40,7 @@ impl<IN: InputPin> LeakProbe<IN> {
 impl<IN: InputPin> LeakDetector for LeakProbe<IN> {
     fn leak(&mut self) -> Result<bool, DeviceError> {
         let high = self.pin.is_high().map_err(|e| DeviceError::NoAnswer {
-            device: "leak",
+            device: Device::Leak,
             detail: format!("probe input read failed: {e:?}"),
         })?;
         if high == self.wet {

@@ -44,7 +44,8 @@
 //! let mut hw = Hardware::new(&cfg, buses, Zero);
 //! let report = selftest(&mut hw, &mut NoopDelay);
 //! assert!(!report.arming_allowed());
-//! assert_eq!(report.faulty_devices(), ["pressure", "imu", "battery", "mass"]);
+//! use sepiida_fsw::Device;
+//! assert_eq!(report.faulty_devices(), [Device::Pressure, Device::Imu, Device::Battery, Device::Mass]);
 //! assert!(report.to_string().contains("MS5837-30BA at 0x76: no acknowledge"));
 //! # std::mem::forget(hw); // the mocks' done() checks live in tests/
 //! ```

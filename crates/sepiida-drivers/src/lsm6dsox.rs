@@ -11,7 +11,7 @@
 use crate::bus::BusError;
 use embedded_hal::delay::DelayNs;
 use embedded_hal::i2c::I2c;
-use sepiida_fsw::hal::{DeviceError, Imu, ImuSample};
+use sepiida_fsw::hal::{Device, DeviceError, Imu, ImuSample};
 use thiserror::Error;
 
 /// WHO_AM_I of the LSM6DSOX.
@@ -314,11 +314,11 @@ impl<I2C: I2c> Imu for Lsm6dsox<I2C> {
     fn read(&mut self) -> Result<ImuSample, DeviceError> {
         let r = self.read_body().map_err(|e| match e {
             ImuError::Bus { .. } => DeviceError::NoAnswer {
-                device: "imu",
+                device: Device::Imu,
                 detail: e.to_string(),
             },
             _ => DeviceError::BadData {
-                device: "imu",
+                device: Device::Imu,
                 detail: e.to_string(),
             },
         })?;

@@ -10,7 +10,7 @@
 use crate::analog::SharedAdc;
 use embedded_hal::i2c::I2c;
 use embedded_hal::pwm::SetDutyCycle;
-use sepiida_fsw::hal::{DeviceError, MassActuator};
+use sepiida_fsw::hal::{Device, DeviceError, MassActuator};
 
 /// The eq. 29 calibration and the servo's pulse range.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -105,13 +105,13 @@ impl<PWM: SetDutyCycle, I2C: I2c> MassServo<PWM, I2C> {
             .borrow()
             .volts(pot.channel)
             .map_err(|e| DeviceError::BadData {
-                device: "mass",
+                device: Device::Mass,
                 detail: e.to_string(),
             })?;
         let frac = (v - pot.volts_aft) / (pot.volts_fwd - pot.volts_aft);
         if !(-POT_MARGIN..=1.0 + POT_MARGIN).contains(&frac) {
             return Err(DeviceError::BadData {
-                device: "mass",
+                device: Device::Mass,
                 detail: format!(
                     "potentiometer reads {v:.3} V, outside its {:.3}–{:.3} V span (wiper or supply disconnected?)",
                     pot.volts_aft, pot.volts_fwd
@@ -132,7 +132,7 @@ impl<PWM: SetDutyCycle, I2C: I2c> MassActuator for MassServo<PWM, I2C> {
         if !r_m.is_finite() {
             // NaN would clamp to nonsense; hold where we are instead of moving.
             return Err(DeviceError::BadData {
-                device: "mass",
+                device: Device::Mass,
                 detail: format!("commanded position {r_m} is not a number"),
             });
         }
@@ -144,7 +144,7 @@ impl<PWM: SetDutyCycle, I2C: I2c> MassActuator for MassServo<PWM, I2C> {
         self.pwm
             .set_duty_cycle(duty)
             .map_err(|e| DeviceError::NoAnswer {
-                device: "mass",
+                device: Device::Mass,
                 detail: format!("PWM write failed: {e:?}"),
             })?;
         self.last_duty = Some(duty);
@@ -154,7 +154,7 @@ impl<PWM: SetDutyCycle, I2C: I2c> MassActuator for MassServo<PWM, I2C> {
     fn position(&mut self) -> Result<Option<f64>, DeviceError> {
         if let Some((adc, _)) = &self.feedback {
             adc.borrow_mut().poll().map_err(|e| DeviceError::NoAnswer {
-                device: "mass",
+                device: Device::Mass,
                 detail: e.to_string(),
             })?;
         }

@@ -22,7 +22,7 @@
 use crate::bus::BusError;
 use embedded_hal::delay::DelayNs;
 use embedded_hal::i2c::I2c;
-use sepiida_fsw::hal::{Clock, DeviceError, PressureSample, PressureSensor};
+use sepiida_fsw::hal::{Clock, Device, DeviceError, PressureSample, PressureSensor};
 use thiserror::Error;
 
 /// The MS5837's only I2C address.
@@ -575,7 +575,7 @@ impl<I2C: I2c, C: Clock> DepthSensor<I2C, C> {
 impl<I2C: I2c, C: Clock> PressureSensor for DepthSensor<I2C, C> {
     fn read(&mut self) -> Result<PressureSample, DeviceError> {
         let now = self.clock.now_s();
-        let name = "pressure";
+        let name = Device::Pressure;
         self.sensor.poll(now).map_err(|e| match e {
             Ms5837Error::Bus { .. } => DeviceError::NoAnswer {
                 device: name,

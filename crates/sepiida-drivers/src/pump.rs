@@ -10,7 +10,7 @@
 //! pump does not chatter around the target.
 
 use embedded_hal::digital::{InputPin, OutputPin};
-use sepiida_fsw::hal::{BallastPump, Clock, DeviceError};
+use sepiida_fsw::hal::{BallastPump, Clock, Device, DeviceError};
 
 /// Which way the pump runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -66,7 +66,7 @@ pub struct BallastPumpDriver<OUT, IN, C> {
 
 fn fault(detail: String) -> DeviceError {
     DeviceError::NoAnswer {
-        device: "pump",
+        device: Device::Pump,
         detail,
     }
 }
@@ -172,7 +172,7 @@ impl<OUT: OutputPin, IN: InputPin, C: Clock> BallastPumpDriver<OUT, IN, C> {
         let stops = self.end_stops()?;
         if stops.full == Some(true) && stops.empty == Some(true) {
             return Err(DeviceError::BadData {
-                device: "pump",
+                device: Device::Pump,
                 detail: "both end stops closed (wiring fault)".into(),
             });
         }
@@ -201,7 +201,7 @@ impl<OUT: OutputPin, IN: InputPin, C: Clock> BallastPump for BallastPumpDriver<O
         if !volume_m3.is_finite() {
             self.stop()?;
             return Err(DeviceError::BadData {
-                device: "pump",
+                device: Device::Pump,
                 detail: format!("commanded volume {volume_m3} is not a number"),
             });
         }

@@ -9,9 +9,9 @@ use embedded_hal_mock::eh1::i2c::{Mock as I2c, Transaction as T};
 use embedded_hal_mock::eh1::pwm::{Mock as Pwm, Transaction as P};
 use sepiida_drivers::ms5837::{Model, Prom};
 use sepiida_drivers::{Buses, DeviceConfig, Hardware, SelfTestReport, Status, selftest};
-use sepiida_fsw::FlightSoftware;
 use sepiida_fsw::hal::Clock;
 use sepiida_fsw::params::Registry;
+use sepiida_fsw::{Device, FlightSoftware};
 use sepiida_model::{PAPER_VEHICLE_TOML, Vehicle};
 use std::cell::Cell;
 use std::rc::Rc;
@@ -196,7 +196,7 @@ fn run(s: Script) -> SelfTestReport {
     report
 }
 
-fn fault_detail(r: &SelfTestReport, device: &str) -> String {
+fn fault_detail(r: &SelfTestReport, device: Device) -> String {
     let c = r.worst(device).unwrap();
     assert_eq!(c.status, Status::Fault, "{device}: {r}");
     c.detail.clone()
@@ -213,7 +213,7 @@ fn healthy_vehicle_arms_and_flies_a_cycle() {
     assert!(report.to_string().contains("1013.2 hPa"), "{report}");
     assert!(report.to_string().contains("15.00 V"), "{report}");
     // No end stop closed: the bladder volume is an assumption, which is a warning.
-    assert_eq!(report.worst("pump").unwrap().status, Status::Warning);
+    assert_eq!(report.worst(Device::Pump).unwrap().status, Status::Warning);
     mocks.done();
 
     // One 50 Hz cycle of the flight software on the drivers, idle on deck.
@@ -242,7 +242,7 @@ fn healthy_vehicle_arms_and_flies_a_cycle() {
     let vehicle = Vehicle::from_toml_str(PAPER_VEHICLE_TOML).unwrap();
     let mut fsw = FlightSoftware::new(vehicle, Registry::default());
     let rec = fsw.step(&mut hw.devices());
-    assert_eq!(rec.mode, "IDLE");
+    assert_eq!(rec.mode, sepiida_fsw::ModeKind::Idle);
     assert!((rec.mass_position_m.unwrap() - 0.0508).abs() < 1e-9);
     assert!((rec.battery_v.unwrap() - 15.0).abs() < 1e-9);
     assert!((rec.bladder_volume_m3.unwrap() - 500e-6).abs() < 1e-12);
@@ -262,8 +262,8 @@ fn missing_ms5837_is_named_and_refuses_arming() {
     s.pressure = vec![T::write(0x76, vec![0x1E]).with_error(NACK)];
     let r = run(s);
     assert!(!r.arming_allowed());
-    assert_eq!(r.faulty_devices(), ["pressure"]);
-    let d = fault_detail(&r, "pressure");
+    assert_eq!(r.faulty_devices(), [Device::Pressure]);
+    let d = fault_detail(&r, Device::Pressure);
     assert!(
         d.contains("MS5837-30BA at 0x76") && d.contains("missing"),
         "{d}"
@@ -278,8 +278,8 @@ fn corrupt_ms5837_prom_is_named() {
     let mut s = Script::healthy();
     s.pressure = ms5837_init(&p);
     let r = run(s);
-    assert_eq!(r.faulty_devices(), ["pressure"]);
-    assert!(fault_detail(&r, "pressure").contains("CRC"));
+    assert_eq!(r.faulty_devices(), [Device::Pressure]);
+    assert!(fault_detail(&r, Device::Pressure).contains("CRC"));
 }
 
 #[test]
@@ -287,8 +287,8 @@ fn pressure_away_from_the_surface_refuses_arming() {
     let mut s = Script::healthy();
     s.pressure = [ms5837_init(&prom()), ms5837_measure(D1_DATASHEET)].concat();
     let r = run(s);
-    assert_eq!(r.faulty_devices(), ["pressure"]);
-    assert!(fault_detail(&r, "pressure").contains("3999.8 hPa is not a surface pressure"));
+    assert_eq!(r.faulty_devices(), [Device::Pressure]);
+    assert!(fault_detail(&r, Device::Pressure).contains("3999.8 hPa is not a surface pressure"));
 }
 
 #[test]
@@ -303,7 +303,7 @@ fn device_file_saying_02ba_on_a_30ba_is_flagged() {
     let r = selftest(&mut hw, &mut NoopDelay);
     mocks.done();
     let warned = r.checks.iter().any(|c| {
-        c.device == "pressure"
+        c.device == Device::Pressure
             && c.status == Status::Warning
             && c.detail.contains("PROM version says MS5837-30BA")
     });
@@ -315,8 +315,8 @@ fn wrong_who_am_i_is_named() {
     let mut s = Script::healthy();
     s.imu = vec![T::write_read(0x6A, vec![0x0F], vec![0x6B])];
     let r = run(s);
-    assert_eq!(r.faulty_devices(), ["imu"]);
-    assert!(fault_detail(&r, "imu").contains("WHO_AM_I = 0x6B, expected 0x6C"));
+    assert_eq!(r.faulty_devices(), [Device::Imu]);
+    assert!(fault_detail(&r, Device::Imu).contains("WHO_AM_I = 0x6B, expected 0x6C"));
 }
 
 #[test]
@@ -333,8 +333,8 @@ fn accelerometer_not_reading_gravity_is_named() {
     ]
     .concat();
     let r = run(s);
-    assert_eq!(r.faulty_devices(), ["imu"]);
-    assert!(fault_detail(&r, "imu").contains("gravity"));
+    assert_eq!(r.faulty_devices(), [Device::Imu]);
+    assert!(fault_detail(&r, Device::Imu).contains("gravity"));
 }
 
 #[test]
@@ -342,8 +342,8 @@ fn wet_leak_probe_is_named() {
     let mut s = Script::healthy();
     s.leak = vec![G::get(State::High); 3];
     let r = run(s);
-    assert_eq!(r.faulty_devices(), ["leak"]);
-    assert!(fault_detail(&r, "leak").contains("wet"));
+    assert_eq!(r.faulty_devices(), [Device::Leak]);
+    assert!(fault_detail(&r, Device::Leak).contains("wet"));
 }
 
 #[test]
@@ -352,8 +352,8 @@ fn low_battery_is_named() {
     // 12.0 V: 2.0 V at AIN0.
     s.adc = [adc_blocking(0, 16000), adc_blocking(1, POT_COUNTS)].concat();
     let r = run(s);
-    assert_eq!(r.faulty_devices(), ["battery"]);
-    assert!(fault_detail(&r, "battery").contains("12.00 V is below the 13.20 V"));
+    assert_eq!(r.faulty_devices(), [Device::Battery]);
+    assert!(fault_detail(&r, Device::Battery).contains("12.00 V is below the 13.20 V"));
 }
 
 #[test]
@@ -361,8 +361,8 @@ fn missing_adc_names_battery_and_mass_feedback() {
     let mut s = Script::healthy();
     s.adc = vec![T::write(0x48, vec![0x01, 0xC3, 0xE3]).with_error(NACK)];
     let r = run(s);
-    assert_eq!(r.faulty_devices(), ["battery", "mass"]);
-    assert!(fault_detail(&r, "battery").contains("ADS1115 at 0x48"));
+    assert_eq!(r.faulty_devices(), [Device::Battery, Device::Mass]);
+    assert!(fault_detail(&r, Device::Battery).contains("ADS1115 at 0x48"));
 }
 
 #[test]
@@ -371,8 +371,8 @@ fn both_end_stops_closed_is_named() {
     s.full = vec![G::get(State::Low)];
     s.empty = vec![G::get(State::Low)];
     let r = run(s);
-    assert_eq!(r.faulty_devices(), ["pump"]);
-    assert!(fault_detail(&r, "pump").contains("both end stops"));
+    assert_eq!(r.faulty_devices(), [Device::Pump]);
+    assert!(fault_detail(&r, Device::Pump).contains("both end stops"));
 }
 
 #[test]
@@ -382,7 +382,10 @@ fn several_faults_are_all_named() {
     s.imu = vec![T::write_read(0x6A, vec![0x0F], vec![0]).with_error(NACK)];
     s.leak = vec![G::get(State::High); 3];
     let r = run(s);
-    assert_eq!(r.faulty_devices(), ["pressure", "imu", "leak"]);
+    assert_eq!(
+        r.faulty_devices(),
+        [Device::Pressure, Device::Imu, Device::Leak]
+    );
     assert!(
         r.to_string()
             .ends_with("arming refused: pressure, imu, leak"),

@@ -109,8 +109,8 @@ fn cycle(c: &mut Criterion) {
         });
         // The figure means something only if the mission was running the controller.
         assert_eq!(
-            fsw.mode().name(),
-            "MISSION",
+            fsw.mode().kind(),
+            sepiida_fsw::ModeKind::Mission,
             "{name}: the bench left the mission"
         );
     }

@@ -5,6 +5,7 @@
 //! for nose up, hold until surfaced); nothing in a mission can turn it off.
 
 use crate::estimate::{DepthEstimate, PitchEstimate, Validity};
+use crate::hal::Device;
 use crate::params::Params;
 
 /// Why the vehicle gave up its mission.
@@ -19,15 +20,15 @@ pub enum AbortReason {
     Leak,
     /// A sensor has no valid data.
     SensorInvalid {
-        /// Which sensor.
-        sensor: &'static str,
+        /// Which sensor (the depth estimate is the pressure sensor's, the pitch the IMU's).
+        sensor: Device,
         /// What is wrong with it.
         validity: Validity,
     },
     /// An actuator does not reach its command.
     ActuatorStall {
-        /// Which actuator.
-        actuator: &'static str,
+        /// Which actuator: the mass or the pump.
+        actuator: Device,
         /// How far from the command (m or m³).
         error: f64,
     },
@@ -91,7 +92,12 @@ impl std::fmt::Display for AbortReason {
                 write!(f, "{sensor} sensor invalid ({validity:?})")
             }
             AbortReason::ActuatorStall { actuator, error } => {
-                write!(f, "{actuator} stalled ({error:.4} from its command)")
+                let name = match actuator {
+                    Device::Mass => "movable mass",
+                    Device::Pump => "ballast pump",
+                    d => d.name(),
+                };
+                write!(f, "{name} stalled ({error:.4} from its command)")
             }
             AbortReason::LinkLoss { silence_s } => write!(f, "link lost for {silence_s:.0} s"),
             AbortReason::MissionOvertime { elapsed_s, limit_s } => {
@@ -239,7 +245,10 @@ impl AbortSupervisor {
         };
 
         // Sensors: NoData is only tolerated for SENS_TIMEOUT after start.
-        for (sensor, v) in [("depth", o.depth.validity), ("pitch", o.pitch.validity)] {
+        for (sensor, v) in [
+            (Device::Pressure, o.depth.validity),
+            (Device::Imu, o.pitch.validity),
+        ] {
             let bad = match v {
                 Validity::Valid => false,
                 Validity::NoData => t - started > p.sensor_timeout_s,
@@ -284,7 +293,7 @@ impl AbortSupervisor {
             None => {
                 if t - self.leak_ok_s.unwrap_or(started) > p.sensor_timeout_s {
                     consider(AbortReason::SensorInvalid {
-                        sensor: "leak",
+                        sensor: Device::Leak,
                         validity: Validity::Stale,
                     });
                 }
@@ -300,7 +309,7 @@ impl AbortSupervisor {
             None => {
                 if t - self.battery_ok_s.unwrap_or(started) > p.sensor_timeout_s {
                     consider(AbortReason::SensorInvalid {
-                        sensor: "battery",
+                        sensor: Device::Battery,
                         validity: Validity::Stale,
                     });
                 }
@@ -310,7 +319,7 @@ impl AbortSupervisor {
             let err = (cmd - pos).abs();
             if self.mass.update(t, err, p.stall_tol_m) > p.stall_time_s {
                 consider(AbortReason::ActuatorStall {
-                    actuator: "movable mass",
+                    actuator: Device::Mass,
                     error: err,
                 });
             }
@@ -320,7 +329,7 @@ impl AbortSupervisor {
             // 5 cm³ is what the bladder estimate resolves.
             if self.pump.update(t, err, 5e-6) > p.pump_stall_time_s {
                 consider(AbortReason::ActuatorStall {
-                    actuator: "ballast pump",
+                    actuator: Device::Pump,
                     error: err,
                 });
             }

@@ -6,7 +6,7 @@ use crate::control::{
     ControlTerms, ControllerKind, MassShaper, ModelBasedPitch, PitchModel, PitchPid, PitchReference,
 };
 use crate::estimate::{DepthEstimate, DepthEstimator, PitchEstimate, PitchEstimator};
-use crate::hal::Devices;
+use crate::hal::{Device, Devices};
 use crate::mission::{MassSetpoint, Mission, MissionEngine, MissionEvent};
 use crate::params::{ParamError, Registry};
 use sepiida_model::Vehicle;
@@ -27,15 +27,66 @@ pub enum Mode {
 }
 
 impl Mode {
-    /// Short stable name.
-    pub fn name(&self) -> &'static str {
+    /// Which mode, without its abort reason: what the log, the link and the refusals carry.
+    pub fn kind(&self) -> ModeKind {
         match self {
-            Mode::Idle => "IDLE",
-            Mode::Mission => "MISSION",
-            Mode::Complete => "COMPLETE",
-            Mode::Abort(_) => "ABORT",
-            Mode::Surfaced(_) => "SURFACED",
+            Mode::Idle => ModeKind::Idle,
+            Mode::Mission => ModeKind::Mission,
+            Mode::Complete => ModeKind::Complete,
+            Mode::Abort(_) => ModeKind::Abort,
+            Mode::Surfaced(_) => ModeKind::Surfaced,
         }
+    }
+
+    /// Short stable name, for people (compare [`Mode::kind`], never the name).
+    pub fn name(&self) -> &'static str {
+        self.kind().name()
+    }
+}
+
+/// A [`Mode`] without its payload. Written as `"IDLE"`, `"MISSION"`, … in flight logs and
+/// text; code compares the variants, so a renamed mode does not compile rather than
+/// silently breaking telemetry.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "SCREAMING_SNAKE_CASE")]
+pub enum ModeKind {
+    /// No mission running; actuators held.
+    Idle,
+    /// A mission is running.
+    Mission,
+    /// The mission finished; actuators held.
+    Complete,
+    /// Recovery after an abort.
+    Abort,
+    /// Recovered at the surface after an abort.
+    Surfaced,
+}
+
+impl ModeKind {
+    /// Every mode, in the order of the life of a mission.
+    pub const ALL: [ModeKind; 5] = [
+        ModeKind::Idle,
+        ModeKind::Mission,
+        ModeKind::Complete,
+        ModeKind::Abort,
+        ModeKind::Surfaced,
+    ];
+
+    /// Short stable name, as in the log.
+    pub fn name(self) -> &'static str {
+        match self {
+            ModeKind::Idle => "IDLE",
+            ModeKind::Mission => "MISSION",
+            ModeKind::Complete => "COMPLETE",
+            ModeKind::Abort => "ABORT",
+            ModeKind::Surfaced => "SURFACED",
+        }
+    }
+}
+
+impl std::fmt::Display for ModeKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(self.name())
     }
 }
 
@@ -50,8 +101,8 @@ pub enum Event {
     Warning(Warning),
     /// Recovered at the surface.
     Surfaced,
-    /// A device read or command failed (the name of the device).
-    DeviceFault(String),
+    /// A device read or command failed.
+    DeviceFault(Device),
     /// The step came late by this many periods.
     MissedDeadline(u64),
     /// A tare was asked for away from the surface and not done.
@@ -66,8 +117,8 @@ pub enum Event {
 pub struct CycleRecord {
     /// Time (s).
     pub t_s: f64,
-    /// Mode name.
-    pub mode: &'static str,
+    /// Mode.
+    pub mode: ModeKind,
     /// Active mission step.
     pub step: Option<usize>,
     /// Pitch estimate.
@@ -101,7 +152,7 @@ pub struct CycleRecord {
 pub enum CommandError {
     /// Not possible in this mode.
     #[error("not possible while {0}")]
-    WrongMode(&'static str),
+    WrongMode(ModeKind),
     /// No mission loaded.
     #[error("no mission loaded")]
     NoMission,
@@ -196,7 +247,7 @@ impl FlightSoftware {
     /// Load a validated mission (not while one runs or while recovering).
     pub fn load_mission(&mut self, mission: Mission) -> Result<(), CommandError> {
         match self.mode {
-            Mode::Mission | Mode::Abort(_) => Err(CommandError::WrongMode(self.mode.name())),
+            Mode::Mission | Mode::Abort(_) => Err(CommandError::WrongMode(self.mode.kind())),
             _ => {
                 self.mission = Some(MissionEngine::new(mission, &self.vehicle));
                 Ok(())
@@ -208,7 +259,7 @@ impl FlightSoftware {
     pub fn start_mission(&mut self) -> Result<(), CommandError> {
         match self.mode {
             Mode::Idle | Mode::Complete => {}
-            _ => return Err(CommandError::WrongMode(self.mode.name())),
+            _ => return Err(CommandError::WrongMode(self.mode.kind())),
         }
         let engine = self.mission.as_mut().ok_or(CommandError::NoMission)?;
         let t = self.last_step_s.unwrap_or(0.0);
@@ -228,7 +279,7 @@ impl FlightSoftware {
                 self.mode = Mode::Idle;
                 Ok(())
             }
-            _ => Err(CommandError::WrongMode(self.mode.name())),
+            _ => Err(CommandError::WrongMode(self.mode.kind())),
         }
     }
 
@@ -277,34 +328,41 @@ impl FlightSoftware {
             self.last_heartbeat_s = Some(self.mission_start_s);
         }
         let mut events = std::mem::take(&mut self.pending);
-        let fault = |device: &str, events: &mut Vec<Event>| {
-            events.push(Event::DeviceFault(device.to_string()))
-        };
+        let fault =
+            |device: Device, events: &mut Vec<Event>| events.push(Event::DeviceFault(device));
 
         // Read.
         let p = self.params.values().clone();
         let pressure = dev
             .pressure
             .read()
-            .map_err(|_| fault("pressure", &mut events))
+            .map_err(|_| fault(Device::Pressure, &mut events))
             .ok();
-        let imu = dev.imu.read().map_err(|_| fault("imu", &mut events)).ok();
-        let leak = dev.leak.leak().map_err(|_| fault("leak", &mut events)).ok();
+        let imu = dev
+            .imu
+            .read()
+            .map_err(|_| fault(Device::Imu, &mut events))
+            .ok();
+        let leak = dev
+            .leak
+            .leak()
+            .map_err(|_| fault(Device::Leak, &mut events))
+            .ok();
         let battery_v = dev
             .battery
             .voltage()
-            .map_err(|_| fault("battery", &mut events))
+            .map_err(|_| fault(Device::Battery, &mut events))
             .ok();
         let mass_position = dev
             .mass
             .position()
-            .map_err(|_| fault("mass", &mut events))
+            .map_err(|_| fault(Device::Mass, &mut events))
             .ok()
             .flatten();
         let bladder_volume = dev
             .pump
             .volume()
-            .map_err(|_| fault("pump", &mut events))
+            .map_err(|_| fault(Device::Pump, &mut events))
             .ok();
 
         // Estimate.
@@ -378,7 +436,7 @@ impl FlightSoftware {
         };
         self.active_controller = controller;
         if dev.mass.command_position(mass_cmd).is_err() {
-            fault("mass", &mut events);
+            fault(Device::Mass, &mut events);
         }
         if let Some(b) = bladder {
             self.bladder_cmd = Some(b.clamp(0.0, capacity));
@@ -387,7 +445,7 @@ impl FlightSoftware {
             .bladder_cmd
             .get_or_insert(bladder_volume.unwrap_or(self.vehicle.bladder.neutral_m3));
         if dev.pump.command_volume(bladder_cmd).is_err() {
-            fault("pump", &mut events);
+            fault(Device::Pump, &mut events);
         }
 
         // Supervise (every mode: a leak on deck matters too).
@@ -428,7 +486,7 @@ impl FlightSoftware {
 
         CycleRecord {
             t_s: t,
-            mode: self.mode.name(),
+            mode: self.mode.kind(),
             step: (self.mode == Mode::Mission)
                 .then(|| self.mission.as_ref().map(|m| m.step_index()))
                 .flatten(),

@@ -6,6 +6,54 @@
 
 use thiserror::Error;
 
+/// One of the devices behind [`Devices`]. Written `"pressure"`, `"imu"`, … in logs and text.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Device {
+    /// The external pressure (depth) sensor.
+    Pressure,
+    /// The inertial measurement unit.
+    Imu,
+    /// The movable-mass actuator.
+    Mass,
+    /// The ballast pump.
+    Pump,
+    /// The water-ingress probe.
+    Leak,
+    /// The battery monitor.
+    Battery,
+}
+
+impl Device {
+    /// Every device, in the self-test's order.
+    pub const ALL: [Device; 6] = [
+        Device::Pressure,
+        Device::Imu,
+        Device::Battery,
+        Device::Mass,
+        Device::Pump,
+        Device::Leak,
+    ];
+
+    /// Short stable name, as in the log.
+    pub fn name(self) -> &'static str {
+        match self {
+            Device::Pressure => "pressure",
+            Device::Imu => "imu",
+            Device::Mass => "mass",
+            Device::Pump => "pump",
+            Device::Leak => "leak",
+            Device::Battery => "battery",
+        }
+    }
+}
+
+impl std::fmt::Display for Device {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(self.name())
+    }
+}
+
 /// Why a device could not be read or commanded.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum DeviceError {
@@ -13,7 +61,7 @@ pub enum DeviceError {
     #[error("{device}: no answer ({detail})")]
     NoAnswer {
         /// Which device.
-        device: &'static str,
+        device: Device,
         /// What the bus said.
         detail: String,
     },
@@ -21,7 +69,7 @@ pub enum DeviceError {
     #[error("{device}: bad data ({detail})")]
     BadData {
         /// Which device.
-        device: &'static str,
+        device: Device,
         /// What was wrong.
         detail: String,
     },

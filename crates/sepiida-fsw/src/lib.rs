@@ -23,7 +23,7 @@
 //! let mut fsw = FlightSoftware::new(vehicle, params);
 //! fsw.load_mission(mission).unwrap();
 //! fsw.start_mission().unwrap();
-//! assert_eq!(fsw.mode().name(), "MISSION");
+//! assert_eq!(fsw.mode().kind(), sepiida_fsw::ModeKind::Mission);
 //! ```
 #![warn(missing_docs)]
 
@@ -36,5 +36,6 @@ pub mod mission;
 pub mod params;
 
 pub use abort::AbortReason;
-pub use flight::{CommandError, CycleRecord, Event, FlightSoftware, Mode};
+pub use flight::{CommandError, CycleRecord, Event, FlightSoftware, Mode, ModeKind};
+pub use hal::Device;
 pub use mission::{Mission, MissionError};

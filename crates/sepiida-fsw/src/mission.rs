@@ -624,13 +624,32 @@ pub enum MissionEvent {
     },
     /// A yo turned at a depth (the inflection).
     Turn {
-        /// "bottom" or "top".
-        at: &'static str,
+        /// Which end of the yo.
+        at: TurnAt,
         /// Depth when the turn was commanded (m).
         depth_m: f64,
     },
     /// The last step finished.
     Complete,
+}
+
+/// The two ends of a yo. Written `"bottom"` and `"top"` in logs and text.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TurnAt {
+    /// The deep end: the dive turns into a climb.
+    Bottom,
+    /// The shallow end: the climb turns into a dive.
+    Top,
+}
+
+impl std::fmt::Display for TurnAt {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(match self {
+            TurnAt::Bottom => "bottom",
+            TurnAt::Top => "top",
+        })
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -820,7 +839,7 @@ impl MissionEngine {
                 match self.phase {
                     YoPhase::Down if z >= bottom_m - lead => {
                         events.push(MissionEvent::Turn {
-                            at: "bottom",
+                            at: TurnAt::Bottom,
                             depth_m: z,
                         });
                         self.phase = YoPhase::Up;
@@ -828,7 +847,7 @@ impl MissionEngine {
                     }
                     YoPhase::Up if z <= top_m + lead => {
                         events.push(MissionEvent::Turn {
-                            at: "top",
+                            at: TurnAt::Top,
                             depth_m: z,
                         });
                         self.half_cycles_done += 1;

@@ -375,6 +375,24 @@ impl GroundLink {
     }
 }
 
+/// How the vehicle said no, for code to act on (`reason` is for people).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Refusal {
+    /// COMMAND_ACK with this result; `explained` when a STATUSTEXT also said why.
+    Command {
+        /// The ACK's result.
+        result: MavResult,
+        /// The vehicle said why.
+        explained: bool,
+    },
+    /// An FTP NAK with this code.
+    Ftp(FtpError),
+    /// A STATUSTEXT about the request said no (parameter reads).
+    Said,
+    /// The answer is larger than this side accepts.
+    TooLarge,
+}
+
 /// Why an exchange failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum GcsError {
@@ -393,6 +411,8 @@ pub enum GcsError {
     Refused {
         /// What was asked.
         what: String,
+        /// How it said no.
+        refusal: Refusal,
         /// The vehicle's reason.
         reason: String,
     },
@@ -666,6 +686,7 @@ impl Exchange for ParamGet {
         }) {
             return Some(Err(GcsError::Refused {
                 what,
+                refusal: Refusal::Said,
                 reason: t.text.clone(),
             }));
         }
@@ -844,6 +865,10 @@ impl Exchange for Command {
                     }
                     r => Some(Err(GcsError::Refused {
                         what: format!("{:?}", self.command),
+                        refusal: Refusal::Command {
+                            result: r,
+                            explained: self.reason.is_some(),
+                        },
                         reason: match &self.reason {
                             Some(t) => format!("{r:?}: {t}"),
                             None => format!("{r:?}"),
@@ -977,6 +1002,7 @@ fn op_name(op: u8) -> &'static str {
 fn nak_error(what: &str, code: FtpError, text: String) -> GcsError {
     GcsError::Refused {
         what: what.to_string(),
+        refusal: Refusal::Ftp(code),
         reason: if text.is_empty() {
             format!("{code:?}")
         } else {
@@ -1159,6 +1185,7 @@ impl Exchange for FtpDownload {
                 if size > self.max_size {
                     return Some(Err(GcsError::Refused {
                         what,
+                        refusal: Refusal::TooLarge,
                         reason: format!("{size} bytes is more than the {} allowed", self.max_size),
                     }));
                 }

@@ -64,7 +64,7 @@ pub use frame::{Auth, Decoder, Encoder, Frame, LinkStats};
 pub use ftp::{DirEntry, DirectoryFiles, FileError, MemoryFiles, VehicleFiles};
 pub use ground::{
     Command, Exchange, FtpDownload, FtpList, FtpUpload, GcsError, GroundConfig, GroundLink, Inbox,
-    ParamEntry, ParamGet, ParamList, ParamSet, Retry, StatusText, Target, VehicleView,
+    ParamEntry, ParamGet, ParamList, ParamSet, Refusal, Retry, StatusText, Target, VehicleView,
 };
 pub use mapping::GliderMode;
 pub use signing::{SignatureClock, SigningKey};

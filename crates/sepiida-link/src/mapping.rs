@@ -27,6 +27,7 @@
 
 use mavlink::dialects::common::*;
 use mavlink::types::CharArray;
+use sepiida_fsw::ModeKind;
 use sepiida_fsw::params::{ParamKind, ParamSpec};
 
 /// The flight-software mode as MAVLink sees it (the `custom_mode` values).
@@ -55,25 +56,25 @@ impl GliderMode {
         GliderMode::Surfaced,
     ];
 
-    /// From the flight software's `Mode::name()`.
-    pub fn from_name(name: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|m| m.name() == name)
-    }
-
     /// From HEARTBEAT or DO_SET_MODE `custom_mode`.
     pub fn from_custom_mode(v: u32) -> Option<Self> {
         Self::ALL.into_iter().find(|m| m.custom_mode() == v)
     }
 
+    /// The flight software's mode.
+    pub fn kind(self) -> ModeKind {
+        match self {
+            GliderMode::Idle => ModeKind::Idle,
+            GliderMode::Mission => ModeKind::Mission,
+            GliderMode::Complete => ModeKind::Complete,
+            GliderMode::Abort => ModeKind::Abort,
+            GliderMode::Surfaced => ModeKind::Surfaced,
+        }
+    }
+
     /// The flight software's name of the mode.
     pub fn name(self) -> &'static str {
-        match self {
-            GliderMode::Idle => "IDLE",
-            GliderMode::Mission => "MISSION",
-            GliderMode::Complete => "COMPLETE",
-            GliderMode::Abort => "ABORT",
-            GliderMode::Surfaced => "SURFACED",
-        }
+        self.kind().name()
     }
 
     /// HEARTBEAT `custom_mode`.
@@ -102,6 +103,18 @@ impl GliderMode {
             GliderMode::Mission => MavState::MAV_STATE_ACTIVE,
             GliderMode::Abort => MavState::MAV_STATE_EMERGENCY,
             GliderMode::Surfaced => MavState::MAV_STATE_CRITICAL,
+        }
+    }
+}
+
+impl From<ModeKind> for GliderMode {
+    fn from(k: ModeKind) -> Self {
+        match k {
+            ModeKind::Idle => GliderMode::Idle,
+            ModeKind::Mission => GliderMode::Mission,
+            ModeKind::Complete => GliderMode::Complete,
+            ModeKind::Abort => GliderMode::Abort,
+            ModeKind::Surfaced => GliderMode::Surfaced,
         }
     }
 }

@@ -10,7 +10,7 @@ use mavlink::{Message, MessageData};
 use sepiida_fsw::abort::Warning;
 use sepiida_fsw::mission::MissionEvent;
 use sepiida_fsw::params::{Registry, SPECS};
-use sepiida_fsw::{CommandError, CycleRecord, Event, FlightSoftware, Mission};
+use sepiida_fsw::{CommandError, CycleRecord, Event, FlightSoftware, Mission, ModeKind};
 
 /// Signing set-up for one side of the link.
 #[derive(Debug, Clone)]
@@ -841,7 +841,7 @@ impl VehicleLink {
             return Some(vec![autopilot_version()]);
         }
         if id == HEARTBEAT_DATA::ID {
-            let mode = GliderMode::from_name(fsw.mode().name()).unwrap_or(GliderMode::Idle);
+            let mode = GliderMode::from(fsw.mode().kind());
             return Some(vec![mapping::heartbeat(mode)]);
         }
         let s = Stream::from_message_id(id)?;
@@ -859,8 +859,7 @@ impl VehicleLink {
         let Some(target) = GliderMode::from_custom_mode(custom_mode) else {
             return (MAV_RESULT_DENIED, Some(format!("no mode {custom_mode}")));
         };
-        let current = GliderMode::from_name(fsw.mode().name());
-        if current == Some(target) {
+        if GliderMode::from(fsw.mode().kind()) == target {
             return (MAV_RESULT_ACCEPTED, None);
         }
         match target {
@@ -994,7 +993,7 @@ fn start(fsw: &mut FlightSoftware) -> (MavResult, Option<String>) {
                 ftp::MISSION_PATH
             )),
         ),
-        Err(e @ CommandError::WrongMode("MISSION")) => (
+        Err(e @ CommandError::WrongMode(ModeKind::Mission)) => (
             MavResult::MAV_RESULT_TEMPORARILY_REJECTED,
             Some(format!("cannot start: {e}")),
         ),
@@ -1078,7 +1077,7 @@ fn snapshot(rec: &CycleRecord) -> Snapshot {
     }
     Snapshot {
         t_s: rec.t_s,
-        mode: GliderMode::from_name(rec.mode),
+        mode: Some(rec.mode.into()),
         pitch_rad: rec.pitch.pitch_rad,
         rate_rad_s: rec.pitch.rate_rad_s,
         pitch_valid: rec.pitch.validity.is_valid(),

@@ -4,6 +4,7 @@
 mod common;
 
 use common::{Bench, HOLD_MISSION};
+use sepiida_fsw::ModeKind;
 use sepiida_fsw::{Mission, Mode};
 use sepiida_link::mavlink::dialects::common::*;
 use sepiida_link::{Command, GcsError, GliderMode, Retry};
@@ -62,7 +63,7 @@ fn start_stop_start_abort() {
     b.run(&mut Command::start_mission(t, Retry::default()))
         .unwrap();
     b.run(&mut Command::abort(t, Retry::default())).unwrap();
-    assert_eq!(b.fsw.mode().name(), "ABORT");
+    assert_eq!(b.fsw.mode().kind(), ModeKind::Abort);
     // After an abort nothing starts.
     let e = b
         .run(&mut Command::start_mission(t, Retry::default()))
@@ -143,7 +144,7 @@ fn set_mode_maps_to_start_stop_abort() {
         Retry::default(),
     ))
     .unwrap();
-    assert_eq!(b.fsw.mode().name(), "ABORT");
+    assert_eq!(b.fsw.mode().kind(), ModeKind::Abort);
 }
 
 #[test]

@@ -4,6 +4,7 @@
 mod common;
 
 use common::{Bench, Dir, record};
+use sepiida_fsw::ModeKind;
 use sepiida_link::ftp::{DirEntry, LOG_DIR};
 use sepiida_link::{
     DirectoryFiles, FileError, FtpDownload, FtpList, GcsError, Retry, VehicleFiles,
@@ -22,7 +23,7 @@ fn flight_log(n: usize) -> Vec<u8> {
     let ch = log.channel("cycle").unwrap();
     for i in 0..n {
         let t = i as f64 * 0.02;
-        log.write(ch, (t * 1e9) as u64, &record(t, "MISSION", vec![]))
+        log.write(ch, (t * 1e9) as u64, &record(t, ModeKind::Mission, vec![]))
             .unwrap();
     }
     log.finish().unwrap().into_inner()

@@ -3,6 +3,7 @@
 mod common;
 
 use common::{Bench, Dir, HOLD_MISSION};
+use sepiida_fsw::ModeKind;
 use sepiida_link::ftp::MISSION_PATH;
 use sepiida_link::mavlink::dialects::common::MavSeverity;
 use sepiida_link::{Command, FtpDownload, FtpUpload, GcsError, Retry};
@@ -34,7 +35,7 @@ fn upload_accepted_loads_and_stores_the_mission_and_it_downloads_identically() {
     // It is loaded: it starts.
     b.run(&mut Command::start_mission(t, Retry::default()))
         .unwrap();
-    assert_eq!(b.fsw.mode().name(), "MISSION");
+    assert_eq!(b.fsw.mode().kind(), ModeKind::Mission);
 
     let back = b
         .run(&mut FtpDownload::new(t, MISSION_PATH, Retry::default()))

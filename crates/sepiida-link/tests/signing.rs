@@ -6,6 +6,7 @@ mod common;
 
 use common::{Bench, HOLD_MISSION, key};
 use sepiida_fsw::Mission;
+use sepiida_fsw::ModeKind;
 use sepiida_link::mapping::chars;
 use sepiida_link::mavlink::dialects::common::*;
 use sepiida_link::mavlink::{
@@ -202,7 +203,7 @@ fn mavlink_crate_and_we_agree_on_signatures_both_ways() {
     let mut b = signed_bench_with_mission();
     b.deliver(&signed_by_mavlink_crate(&key(), 9, &start_cmd()));
     assert_eq!(ack(&b), Some(MavResult::MAV_RESULT_ACCEPTED));
-    assert_eq!(b.fsw.mode().name(), "MISSION");
+    assert_eq!(b.fsw.mode().kind(), ModeKind::Mission);
 }
 
 #[test]
@@ -212,7 +213,7 @@ fn unsigned_command_is_refused_with_a_reason() {
     write_v2_msg(&mut bytes, gcs_header(), &start_cmd()).unwrap();
     b.deliver(&bytes);
     assert_eq!(ack(&b), Some(MavResult::MAV_RESULT_DENIED));
-    assert_eq!(b.fsw.mode().name(), "IDLE");
+    assert_eq!(b.fsw.mode().kind(), ModeKind::Idle);
     assert_eq!(b.link.stats().unsigned_refused, 1);
     assert_eq!(
         b.ground.view().texts.back().unwrap().text,
@@ -226,7 +227,7 @@ fn wrong_key_is_dropped() {
     let other = SigningKey::from_bytes([7; 32]);
     b.deliver(&signed_by_mavlink_crate(&other, 0, &start_cmd()));
     assert_eq!(ack(&b), None, "no answer to a forgery");
-    assert_eq!(b.fsw.mode().name(), "IDLE");
+    assert_eq!(b.fsw.mode().kind(), ModeKind::Idle);
     assert_eq!(b.link.stats().bad_signatures, 1);
 }
 
@@ -256,7 +257,7 @@ fn replayed_frames_are_dropped() {
     // And the start command twice: the replay does nothing more.
     let start = signed_by_mavlink_crate(&key(), 4, &start_cmd());
     b.deliver(&start);
-    assert_eq!(b.fsw.mode().name(), "MISSION");
+    assert_eq!(b.fsw.mode().kind(), ModeKind::Mission);
     b.deliver(&start);
     assert_eq!(b.link.stats().replayed, 2);
 }

@@ -5,6 +5,7 @@ mod common;
 
 use common::record;
 use sepiida_fsw::Event;
+use sepiida_fsw::ModeKind;
 use sepiida_fsw::abort::AbortReason;
 use sepiida_fsw::mission::MissionEvent;
 use sepiida_link::mavlink::dialects::common::*;
@@ -21,11 +22,11 @@ fn decode_with_mavlink_crate(bytes: &[u8]) -> MavMessage {
 #[test]
 fn heartbeat_says_submarine_and_maps_every_mode() {
     let expected = [
-        ("IDLE", 1, false, MavState::MAV_STATE_STANDBY),
-        ("MISSION", 2, true, MavState::MAV_STATE_ACTIVE),
-        ("COMPLETE", 3, false, MavState::MAV_STATE_STANDBY),
-        ("ABORT", 4, true, MavState::MAV_STATE_EMERGENCY),
-        ("SURFACED", 5, false, MavState::MAV_STATE_CRITICAL),
+        (ModeKind::Idle, 1, false, MavState::MAV_STATE_STANDBY),
+        (ModeKind::Mission, 2, true, MavState::MAV_STATE_ACTIVE),
+        (ModeKind::Complete, 3, false, MavState::MAV_STATE_STANDBY),
+        (ModeKind::Abort, 4, true, MavState::MAV_STATE_EMERGENCY),
+        (ModeKind::Surfaced, 5, false, MavState::MAV_STATE_CRITICAL),
     ];
     for (name, custom, armed, status) in expected {
         let mut link = VehicleLink::new(VehicleConfig::default());
@@ -48,7 +49,7 @@ fn heartbeat_says_submarine_and_maps_every_mode() {
             "{name}"
         );
         assert_eq!(hb.system_status, status, "{name}");
-        assert_eq!(GliderMode::from_custom_mode(custom).unwrap().name(), name);
+        assert_eq!(GliderMode::from_custom_mode(custom).unwrap().kind(), name);
     }
 }
 
@@ -57,7 +58,7 @@ fn telemetry_round_trips_into_the_ground_view() {
     let mut link = VehicleLink::new(VehicleConfig::default());
     let mut ground = GroundLink::new(GroundConfig::default());
     let mut out = Vec::new();
-    link.telemetry(12.5, &record(12.5, "MISSION", vec![]), &mut out);
+    link.telemetry(12.5, &record(12.5, ModeKind::Mission, vec![]), &mut out);
     let mut inbox = Inbox::default();
     for d in &out {
         ground.receive(12.5, d, &mut inbox);
@@ -121,7 +122,7 @@ fn streams_follow_their_rates_over_a_second_of_cycles() {
     let mut msgs = Vec::new();
     for k in 0..50 {
         let t = k as f64 * 0.02;
-        link.telemetry_messages(t, &record(t, "IDLE", vec![]), &mut msgs);
+        link.telemetry_messages(t, &record(t, ModeKind::Idle, vec![]), &mut msgs);
     }
     let count = |f: fn(&MavMessage) -> bool| msgs.iter().filter(|m| f(m)).count();
     assert_eq!(count(|m| matches!(m, MavMessage::HEARTBEAT(_))), 1);
@@ -140,7 +141,7 @@ fn streams_follow_their_rates_over_a_second_of_cycles() {
         ..VehicleConfig::default()
     });
     let mut msgs = Vec::new();
-    link.telemetry_messages(0.0, &record(0.0, "IDLE", vec![]), &mut msgs);
+    link.telemetry_messages(0.0, &record(0.0, ModeKind::Idle, vec![]), &mut msgs);
     assert!(!msgs.iter().any(|m| matches!(m, MavMessage::ATTITUDE(_))));
 }
 
@@ -156,7 +157,7 @@ fn aborts_and_mission_events_become_statustext() {
         Event::Abort(AbortReason::Overdepth { depth_m: 61.0 }),
     ];
     let mut out = Vec::new();
-    link.telemetry(3.0, &record(3.0, "ABORT", events), &mut out);
+    link.telemetry(3.0, &record(3.0, ModeKind::Abort, events), &mut out);
     let mut inbox = Inbox::default();
     for d in &out {
         ground.receive(3.0, d, &mut inbox);
@@ -179,8 +180,8 @@ fn device_faults_every_cycle_are_reported_once_per_five_seconds() {
     let mut msgs = Vec::new();
     for k in 0..500 {
         let t = k as f64 * 0.02; // 10 s at 50 Hz
-        let ev = vec![Event::DeviceFault("pressure".into())];
-        link.telemetry_messages(t, &record(t, "IDLE", ev), &mut msgs);
+        let ev = vec![Event::DeviceFault(sepiida_fsw::Device::Pressure)];
+        link.telemetry_messages(t, &record(t, ModeKind::Idle, ev), &mut msgs);
     }
     let texts = msgs
         .iter()
@@ -199,7 +200,7 @@ fn long_statustext_is_chunked_and_reassembled() {
     };
     let long = Event::Abort(reason.clone());
     let mut out = Vec::new();
-    let mut rec = record(1.0, "ABORT", vec![long]);
+    let mut rec = record(1.0, ModeKind::Abort, vec![long]);
     rec.events.push(Event::TareRefused { depth_m: 12.0 });
     link.telemetry(1.0, &rec, &mut out);
     let mut inbox = Inbox::default();

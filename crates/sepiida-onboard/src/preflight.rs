@@ -80,7 +80,7 @@ impl<H> Preflight<H> {
         }
         Some(anyhow!(
             "self-test refused arming, the flight loop was not started: missing or faulty {}{why}",
-            self.report.faulty_devices().join(", ")
+            self.report.faulty_list()
         ))
     }
 }
@@ -141,6 +141,7 @@ mod tests {
     use embedded_hal_mock::eh1::i2c::{Mock as I2cMock, Transaction as T};
     use embedded_hal_mock::eh1::pwm::{Mock as Pwm, Transaction as P};
     use sepiida_drivers::Buses;
+    use sepiida_fsw::Device;
     use sepiida_model::PAPER_VEHICLE_TOML;
 
     const NACK: ErrorKind = ErrorKind::NoAcknowledge(NoAcknowledgeSource::Address);
@@ -222,7 +223,13 @@ mod tests {
 
         assert_eq!(
             pf.report.faulty_devices(),
-            ["pressure", "imu", "battery", "mass", "leak"]
+            [
+                Device::Pressure,
+                Device::Imu,
+                Device::Battery,
+                Device::Mass,
+                Device::Leak
+            ]
         );
         let t = &pf.text;
         assert!(t.contains("sepiida-pi2.toml"), "{t}");

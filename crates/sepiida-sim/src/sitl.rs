@@ -9,8 +9,8 @@
 
 use crate::integrate::{Integrator, Rk4};
 use sepiida_fsw::hal::{
-    BallastPump, Battery, Clock, DeviceError, Devices, Imu, ImuSample, LeakDetector, MassActuator,
-    PressureSample, PressureSensor,
+    BallastPump, Battery, Clock, Device, DeviceError, Devices, Imu, ImuSample, LeakDetector,
+    MassActuator, PressureSample, PressureSensor,
 };
 use sepiida_fsw::params::Registry;
 use sepiida_fsw::{CycleRecord, FlightSoftware, Mission, Mode};
@@ -266,7 +266,7 @@ pub enum SitlEnd {
     /// The flight software aborted and the vehicle reached the surface.
     AbortedAndSurfaced(sepiida_fsw::AbortReason),
     /// The time cap was reached (the mode at that time).
-    TimeCap(&'static str),
+    TimeCap(sepiida_fsw::ModeKind),
 }
 
 /// The simulated devices, each holding its latest sample or command.
@@ -290,7 +290,7 @@ struct SimPressure(Option<PressureSample>);
 impl PressureSensor for SimPressure {
     fn read(&mut self) -> Result<PressureSample, DeviceError> {
         self.0.ok_or(DeviceError::NoAnswer {
-            device: "pressure",
+            device: Device::Pressure,
             detail: "simulated failure".into(),
         })
     }
@@ -299,7 +299,7 @@ struct SimImu(Option<ImuSample>);
 impl Imu for SimImu {
     fn read(&mut self) -> Result<ImuSample, DeviceError> {
         self.0.ok_or(DeviceError::NoAnswer {
-            device: "imu",
+            device: Device::Imu,
             detail: "no sample".into(),
         })
     }
@@ -598,7 +598,7 @@ impl Sitl {
                 Mode::Surfaced(r) | Mode::Abort(r) if truth.state[idx::Z] <= 0.0 => {
                     return Ok(SitlEnd::AbortedAndSurfaced(r.clone()));
                 }
-                m if self.t >= self.cfg.max_duration_s => return Ok(SitlEnd::TimeCap(m.name())),
+                m if self.t >= self.cfg.max_duration_s => return Ok(SitlEnd::TimeCap(m.kind())),
                 _ => {}
             }
         }

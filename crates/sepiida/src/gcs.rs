@@ -17,7 +17,8 @@ use std::time::Duration;
 
 use anyhow::anyhow;
 use clap::{Args, Subcommand};
-use sepiida_link::{Command, GcsError, ParamGet, ParamList, ParamSet, Retry, StatusText};
+use sepiida_link::mavlink::dialects::common::MavResult;
+use sepiida_link::{Command, GcsError, ParamGet, ParamList, ParamSet, Refusal, Retry, StatusText};
 
 use crate::failure::Failure;
 use session::{Endpoints, Session};
@@ -420,9 +421,15 @@ fn command(ep: &Endpoints, action: Action) -> Result<(), Fail> {
             }
             Ok(())
         }
-        Err(GcsError::Refused { what: w, reason })
-            if !s.signing && reason == "MAV_RESULT_DENIED" =>
-        {
+        Err(GcsError::Refused {
+            what: w,
+            refusal:
+                Refusal::Command {
+                    result: MavResult::MAV_RESULT_DENIED,
+                    explained: false,
+                },
+            reason,
+        }) if !s.signing => {
             // The vehicle says why once every 5 s; a refusal without a reason from a
             // vehicle that answers is most often one that wants signed commands.
             Err(Fail::bad_input(anyhow!(
@@ -481,6 +488,7 @@ mod tests {
         assert_eq!(Fail::link(no).code, 3);
         let refused = GcsError::Refused {
             what: "x".into(),
+            refusal: Refusal::Said,
             reason: "y".into(),
         };
         assert_eq!(Fail::link(refused).code, 2);

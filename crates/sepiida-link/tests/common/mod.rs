@@ -4,7 +4,7 @@
 use sepiida_fsw::control::{ControlTerms, ControllerKind, PitchReference};
 use sepiida_fsw::estimate::{DepthEstimate, PitchEstimate, Validity};
 use sepiida_fsw::params::Registry;
-use sepiida_fsw::{CycleRecord, Event, FlightSoftware};
+use sepiida_fsw::{CycleRecord, Event, FlightSoftware, ModeKind};
 use sepiida_link::mavlink::dialects::common::MavMessage;
 use sepiida_link::{
     Exchange, GcsError, GroundConfig, GroundLink, Inbox, MemoryFiles, SignatureClock, SigningKey,
@@ -164,7 +164,7 @@ impl Bench {
 }
 
 /// A cycle record with the given mode and some numbers, as the flight software makes them.
-pub fn record(t_s: f64, mode: &'static str, events: Vec<Event>) -> CycleRecord {
+pub fn record(t_s: f64, mode: ModeKind, events: Vec<Event>) -> CycleRecord {
     CycleRecord {
         t_s,
         mode,

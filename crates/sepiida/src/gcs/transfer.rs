@@ -6,8 +6,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, anyhow};
 use sepiida_fsw::Mission;
 use sepiida_fsw::params::Registry;
-use sepiida_link::ftp::{LOG_DIR, MAX_DATA, MISSION_PATH};
-use sepiida_link::{FtpDownload, FtpList, FtpUpload, GcsError};
+use sepiida_link::ftp::{FtpError, LOG_DIR, MAX_DATA, MISSION_PATH};
+use sepiida_link::{FtpDownload, FtpList, FtpUpload, GcsError, Refusal};
 use sepiida_log::{LogEnd, read_log};
 
 use super::Fail;
@@ -61,9 +61,11 @@ pub fn mission_download(ep: &Endpoints, out: Option<&Path>) -> Result<(), Fail> 
     let bytes = s
         .run(&mut FtpDownload::new(s.target(), MISSION_PATH, s.retry))
         .map_err(|e| match e {
-            GcsError::Refused { reason, .. } if reason.contains("NotFound") => {
-                Fail::bad_input(anyhow!("the vehicle has no mission loaded ({reason})"))
-            }
+            GcsError::Refused {
+                refusal: Refusal::Ftp(FtpError::FileNotFound),
+                reason,
+                ..
+            } => Fail::bad_input(anyhow!("the vehicle has no mission loaded ({reason})")),
             e => Fail::link(e),
         })?;
     match out {
@@ -158,9 +160,13 @@ pub fn log_download(ep: &Endpoints, name: &str, out: Option<&Path>) -> Result<()
                 String::new()
             };
             let e = match e {
-                GcsError::Refused { reason, .. } if reason.contains("NotFound") => Fail::bad_input(
-                    anyhow!("no log {name} on the vehicle ({reason}); `gcs log list` shows them"),
-                ),
+                GcsError::Refused {
+                    refusal: Refusal::Ftp(FtpError::FileNotFound),
+                    reason,
+                    ..
+                } => Fail::bad_input(anyhow!(
+                    "no log {name} on the vehicle ({reason}); `gcs log list` shows them"
+                )),
                 e => Fail::link(e),
             };
             return Err(e.context(format!("download of {path}{kept}")));

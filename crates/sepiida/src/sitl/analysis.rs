@@ -4,8 +4,9 @@
 //! Both are measured on the plant's true state, not on the flight software's estimates: the
 //! estimates are what is being tested.
 
-use sepiida_fsw::CycleRecord;
+use sepiida_fsw::mission::TurnAt;
 use sepiida_fsw::mission::{Mission, Step};
+use sepiida_fsw::{CycleRecord, ModeKind};
 use sepiida_sim::sitl::Truth;
 
 use sepiida_model::idx;
@@ -15,7 +16,7 @@ use sepiida_model::idx;
 #[derive(Debug, Clone, PartialEq)]
 pub struct Row {
     pub t_s: f64,
-    pub mode: &'static str,
+    pub mode: ModeKind,
     pub step: Option<usize>,
     pub pitch_true_rad: f64,
     pub pitch_est_rad: f64,
@@ -76,7 +77,9 @@ pub fn tracking(rows: &[Row], mission: &Mission) -> Vec<Tracking> {
         // Only mission cycles: after an abort the recovery has no reference to follow.
         let in_step: Vec<&Row> = rows
             .iter()
-            .filter(|r| r.step == Some(i) && r.mode == "MISSION" && r.reference_rad.is_some())
+            .filter(|r| {
+                r.step == Some(i) && r.mode == ModeKind::Mission && r.reference_rad.is_some()
+            })
             .collect();
         let (Some(first), Some(last)) = (in_step.first(), in_step.last()) else {
             continue;
@@ -103,8 +106,8 @@ pub fn tracking(rows: &[Row], mission: &Mission) -> Vec<Tracking> {
 /// A yo's turn: where the true depth reversed.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Turn {
-    /// "bottom" or "top".
-    pub at: &'static str,
+    /// Which end of the yo.
+    pub at: TurnAt,
     /// Target depth of that turn (m).
     pub target_m: f64,
     /// True depth at the reversal (m).
@@ -155,7 +158,7 @@ pub fn yo_turns(rows: &[Row], mission: &Mission) -> Vec<(usize, Vec<Turn>)> {
                 let at_step_end = start + j == 0 || start + j + 1 == in_step.len();
                 if !at_step_end {
                     turns.push(Turn {
-                        at: if below { "bottom" } else { "top" },
+                        at: if below { TurnAt::Bottom } else { TurnAt::Top },
                         target_m: if below { bottom_m } else { top_m },
                         depth_m: r.depth_true_m,
                         t_s: r.t_s,
@@ -177,7 +180,7 @@ mod tests {
     fn row(t_s: f64, step: usize, depth: f64, pitch: f64, reference: Option<f64>) -> Row {
         Row {
             t_s,
-            mode: "MISSION",
+            mode: ModeKind::Mission,
             step: Some(step),
             pitch_true_rad: pitch,
             pitch_est_rad: pitch,
@@ -224,8 +227,9 @@ mod tests {
             .collect();
         let turns = yo_turns(&rows, &yo_mission());
         assert_eq!(turns.len(), 1);
-        let got: Vec<(&str, f64)> = turns[0].1.iter().map(|t| (t.at, t.depth_m)).collect();
-        assert_eq!(got, [("bottom", 8.2), ("top", 1.9), ("bottom", 7.8)]);
+        let got: Vec<(TurnAt, f64)> = turns[0].1.iter().map(|t| (t.at, t.depth_m)).collect();
+        use TurnAt::{Bottom, Top};
+        assert_eq!(got, [(Bottom, 8.2), (Top, 1.9), (Bottom, 7.8)]);
     }
 
     #[test]

@@ -2,6 +2,7 @@
 //! over the movable mass) and depth (truth and estimate, increasing downward, over the
 //! bladder).
 
+use sepiida_fsw::ModeKind;
 use sepiida_report::{Figure, Line, Panel, ReportError, TimeTable};
 
 use super::analysis::Row;
@@ -10,14 +11,13 @@ const CM_PER_M: f64 = 100.0;
 const CM3_PER_M3: f64 = 1e6;
 
 /// The `mode` column's codes, as listed in `sepiida sitl --help`.
-pub fn mode_code(mode: &str) -> f64 {
+pub fn mode_code(mode: ModeKind) -> f64 {
     match mode {
-        "IDLE" => 0.0,
-        "MISSION" => 1.0,
-        "COMPLETE" => 2.0,
-        "ABORT" => 3.0,
-        "SURFACED" => 4.0,
-        _ => f64::NAN,
+        ModeKind::Idle => 0.0,
+        ModeKind::Mission => 1.0,
+        ModeKind::Complete => 2.0,
+        ModeKind::Abort => 3.0,
+        ModeKind::Surfaced => 4.0,
     }
 }
 
