@@ -10,6 +10,7 @@ use crate::lsm6dsox::{AxisMap, ImuSettings, Mounting};
 use crate::mass::{MassCalibration, PotCalibration};
 use crate::ms5837::{Model, Osr};
 use crate::pump::PumpCalibration;
+use sepiida_model::validate::{self, Invalid};
 use serde::Deserialize;
 use std::path::Path;
 use thiserror::Error;
@@ -27,24 +28,20 @@ pub enum ConfigError {
     },
     /// Not TOML, a key missing, unknown (a typo) or of the wrong type: the parser's message,
     /// with line and column.
-    #[error("{file}: {message}")]
+    #[error("{file}: {parse}")]
     Parse {
         /// The path.
         file: String,
-        /// The parser's message.
-        message: String,
+        /// The parser's error (in this message, so not also a `source`).
+        parse: toml::de::Error,
     },
-    /// A value parsed but is not allowed.
-    #[error("{file}: `{key}` = {value} is not allowed: {allowed}")]
+    /// A value parsed but is not allowed (the key is dotted, e.g. `pressure.osr`).
+    #[error("{file}: {invalid}")]
     Invalid {
         /// The path.
         file: String,
-        /// Dotted key, e.g. `pressure.osr`.
-        key: &'static str,
-        /// The value as written.
-        value: String,
-        /// What is allowed.
-        allowed: String,
+        /// The key, the value and what is allowed.
+        invalid: Invalid,
     },
 }
 
@@ -77,7 +74,7 @@ struct GpioSection {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct PressureSection {
-    model: String,
+    model: Model,
     address: u8,
     osr: u32,
     temperature_every: u32,
@@ -87,13 +84,21 @@ struct PressureSection {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct ImuSection {
-    model: String,
+    #[allow(dead_code)] // one variant: the key says which IMU, serde refuses another
+    model: ImuModel,
     address: u8,
     accel_range_g: u32,
     gyro_range_dps: u32,
     odr_hz: u32,
     body_x: String,
     body_z: String,
+}
+
+/// The IMUs this crate drives.
+#[derive(Deserialize)]
+enum ImuModel {
+    #[serde(rename = "lsm6dsox")]
+    Lsm6dsox,
 }
 
 #[derive(Deserialize)]
@@ -275,11 +280,13 @@ struct Checker<'a> {
 
 impl Checker<'_> {
     fn err(&self, key: &'static str, value: impl ToString, allowed: impl ToString) -> ConfigError {
+        self.wrap(Invalid::new(key, value.to_string(), allowed.to_string()))
+    }
+
+    fn wrap(&self, invalid: Invalid) -> ConfigError {
         ConfigError::Invalid {
             file: self.file.to_string(),
-            key,
-            value: value.to_string(),
-            allowed: allowed.to_string(),
+            invalid,
         }
     }
 
@@ -291,19 +298,11 @@ impl Checker<'_> {
         hi: f64,
         unit: &str,
     ) -> Result<f64, ConfigError> {
-        if v.is_finite() && (lo..=hi).contains(&v) {
-            Ok(v)
-        } else {
-            Err(self.err(key, v, format!("{lo} to {hi} {unit}")))
-        }
+        validate::within(key, v, lo, hi, unit).map_err(|e| self.wrap(e))
     }
 
     fn positive(&self, key: &'static str, v: f64, hi: f64, unit: &str) -> Result<f64, ConfigError> {
-        if v.is_finite() && v > 0.0 && v <= hi {
-            Ok(v)
-        } else {
-            Err(self.err(key, v, format!("above 0, at most {hi} {unit}")))
-        }
+        validate::positive(key, v, hi, unit).map_err(|e| self.wrap(e))
     }
 
     fn pin(&self, key: &'static str, p: u32) -> Result<u32, ConfigError> {
@@ -335,19 +334,15 @@ impl DeviceConfig {
 
     /// Validate device-file text; `file` names it in messages.
     pub fn from_toml_str(text: &str, file: &str) -> Result<Self, ConfigError> {
-        let f: DeviceFile = toml::from_str(text).map_err(|e| ConfigError::Parse {
+        let f: DeviceFile = toml::from_str(text).map_err(|parse| ConfigError::Parse {
             file: file.to_string(),
-            message: e.to_string(),
+            parse,
         })?;
         let c = Checker { file };
 
         let pressure = {
             let p = &f.pressure;
-            let model = match p.model.as_str() {
-                "30BA" => Model::Ba30,
-                "02BA" => Model::Ba02,
-                m => return Err(c.err("pressure.model", format!("{m:?}"), "\"30BA\" or \"02BA\"")),
-            };
+            let model = p.model;
             if p.address != crate::ms5837::ADDRESS {
                 return Err(c.err(
                     "pressure.address",
@@ -375,9 +370,6 @@ impl DeviceConfig {
 
         let imu = {
             let i = &f.imu;
-            if i.model != "lsm6dsox" {
-                return Err(c.err("imu.model", format!("{:?}", i.model), "\"lsm6dsox\""));
-            }
             if !matches!(i.address, 0x6A | 0x6B) {
                 return Err(c.err(
                     "imu.address",
@@ -725,12 +717,6 @@ mod tests {
         let cases = [
             ("osr = 8192", "osr = 1000", "pressure.osr", "8192"),
             (
-                "model = \"30BA\"",
-                "model = \"30BAR\"",
-                "pressure.model",
-                "02BA",
-            ),
-            (
                 "accel_range_g = 4",
                 "accel_range_g = 3",
                 "imu.accel_range_g",
@@ -770,7 +756,7 @@ mod tests {
                 "min_voltage_v = 13.2",
                 "min_voltage_v = 0.0",
                 "battery.min_voltage_v",
-                "above 0",
+                "(0, 60] V",
             ),
         ];
         for (from, to, key, allowed) in cases {
@@ -780,6 +766,22 @@ mod tests {
             assert!(msg.contains(&format!("`{key}`")), "{key}: {msg}");
             assert!(msg.contains(allowed), "{key}: {msg}");
         }
+    }
+
+    #[test]
+    fn an_unknown_sensor_model_is_refused_with_its_line_and_the_models() {
+        let text = with("model = \"30BA\"", "model = \"30BAR\"");
+        let e = DeviceConfig::from_toml_str(&text, "dev.toml").unwrap_err();
+        let msg = e.to_string();
+        assert!(matches!(e, ConfigError::Parse { .. }));
+        assert!(msg.starts_with("dev.toml: "), "{msg}");
+        assert!(msg.contains("line 14"), "{msg}");
+        assert!(msg.contains("expected `30BA` or `02BA`"), "{msg}");
+        let text = with("model = \"lsm6dsox\"", "model = \"mpu6050\"");
+        let msg = DeviceConfig::from_toml_str(&text, "dev.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(msg.contains("expected `lsm6dsox`"), "{msg}");
     }
 
     #[test]

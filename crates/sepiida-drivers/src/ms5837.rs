@@ -36,12 +36,15 @@ const CMD_CONVERT_D2: u8 = 0x50;
 /// The datasheet's reset time is 2.8 ms; 10 ms leaves margin and happens once at start-up.
 const RESET_WAIT_MS: u32 = 10;
 
-/// Which MS5837: they share the protocol but not the compensation constants.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// Which MS5837: they share the protocol but not the compensation constants. Written
+/// `"30BA"` or `"02BA"` in the device file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
 pub enum Model {
     /// MS5837-30BA, 0–30 bar (Bar30): P in units of 0.1 mbar.
+    #[serde(rename = "30BA")]
     Ba30,
     /// MS5837-02BA, 0.3–1.2 bar (Bar02): P in units of 0.01 mbar.
+    #[serde(rename = "02BA")]
     Ba02,
 }
 

@@ -7,6 +7,7 @@
 use crate::control::{ControllerKind, PitchReference};
 use crate::estimate::DepthEstimate;
 use crate::params::Params;
+use sepiida_model::validate::{Invalid, positive, within as in_range};
 use sepiida_model::{MovableMassSpec, SteadyGlide, Vehicle};
 use serde::Deserialize;
 use thiserror::Error;
@@ -14,19 +15,46 @@ use thiserror::Error;
 /// Why a mission was refused.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum MissionError {
-    /// TOML syntax, a missing, unknown or mistyped key.
-    #[error("{0}")]
-    Parse(String),
-    /// A value out of range or inconsistent with the vehicle or the parameters.
-    #[error("`{key}` = {value} is not allowed: {allowed}")]
-    Invalid {
-        /// Dotted key, e.g. `step[2].bottom_m`.
-        key: String,
-        /// The value as written.
-        value: String,
-        /// What is allowed.
-        allowed: String,
+    /// TOML syntax, a missing, unknown or mistyped key outside the steps.
+    #[error(transparent)]
+    Parse(toml::de::Error),
+    /// A step's table did not parse: the step, its line, its kind and the parser's message
+    /// on one line, the key named without the kind's prefix.
+    #[error("step[{index}]{}, kind `{kind}`: {}", at_line(*.line), step_message(.parse, .kind))]
+    Step {
+        /// Index in the mission.
+        index: usize,
+        /// Line of its `[[step]]` header, when the steps are tables.
+        line: Option<usize>,
+        /// The step kind as written.
+        kind: String,
+        /// The parser's error (shown in this message, so not also a `source`).
+        parse: toml::de::Error,
     },
+    /// A step without a kind, or whose kind is not a string.
+    #[error("step[{index}]{}: {problem}", at_line(*.line))]
+    StepKind {
+        /// Index in the mission.
+        index: usize,
+        /// Line of its `[[step]]` header.
+        line: Option<usize>,
+        /// What is wrong.
+        problem: String,
+    },
+    /// A value out of range or inconsistent with the vehicle or the parameters.
+    #[error(transparent)]
+    Invalid(#[from] Invalid),
+}
+
+fn at_line(line: Option<usize>) -> String {
+    line.map_or(String::new(), |l| format!(" (line {l})"))
+}
+
+/// "invalid type: …\nin `yo.cycles`": on one line, the key without the kind.
+fn step_message(e: &toml::de::Error, kind: &str) -> String {
+    let message = e.to_string();
+    let message = message.trim_end().replace('\n', " ");
+    message.replace(&format!("`{kind}."), "`")
 }
 
 fn invalid(
@@ -34,31 +62,7 @@ fn invalid(
     value: impl std::fmt::Display,
     allowed: impl Into<String>,
 ) -> MissionError {
-    MissionError::Invalid {
-        key: key.into(),
-        value: value.to_string(),
-        allowed: allowed.into(),
-    }
-}
-
-fn in_range(key: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<f64, MissionError> {
-    if v.is_finite() && v >= lo && v <= hi {
-        Ok(v)
-    } else {
-        Err(invalid(
-            key,
-            v,
-            format!("[{lo}, {hi}] {unit}").trim_end().to_string(),
-        ))
-    }
-}
-
-fn positive(key: &str, v: f64, hi: f64, unit: &str) -> Result<f64, MissionError> {
-    if v.is_finite() && v > 0.0 && v <= hi {
-        Ok(v)
-    } else {
-        Err(invalid(key, v, format!("(0, {hi}] {unit}")))
-    }
+    MissionError::Invalid(Invalid::new(key, value, allowed))
 }
 
 // ---------------------------------------------------------------------------------------
@@ -261,30 +265,35 @@ const CM3: f64 = 1e-6;
 
 /// Step `i` of the file, typed; errors name the step, its line, its kind and the key.
 fn read_step(i: usize, mut table: toml::Table, text: &str) -> Result<StepFile, MissionError> {
-    let at = step_line(text, i).map_or(String::new(), |line| format!(" (line {line})"));
+    let line = step_line(text, i);
     let kind = match table.remove("kind") {
         Some(toml::Value::String(kind)) => kind,
         Some(other) => {
-            return Err(MissionError::Parse(format!(
-                "step[{i}]{at}: `kind` = {other} is not a step kind (a string, e.g. \"yo\")"
-            )));
+            return Err(MissionError::StepKind {
+                index: i,
+                line,
+                problem: format!("`kind` = {other} is not a step kind (a string, e.g. \"yo\")"),
+            });
         }
         None => {
-            return Err(MissionError::Parse(format!(
-                "step[{i}]{at}: missing field `kind`"
-            )));
+            return Err(MissionError::StepKind {
+                index: i,
+                line,
+                problem: "missing field `kind`".into(),
+            });
         }
     };
     let tagged: toml::Table = [(kind.clone(), toml::Value::Table(table))]
         .into_iter()
         .collect();
-    tagged.try_into::<StepFile>().map_err(|e| {
-        // "invalid type: …\nin `yo.cycles`": on one line, the key without the kind.
-        let message = e.to_string();
-        let message = message.trim_end().replace('\n', " ");
-        let message = message.replace(&format!("`{kind}."), "`");
-        MissionError::Parse(format!("step[{i}]{at}, kind `{kind}`: {message}"))
-    })
+    tagged
+        .try_into::<StepFile>()
+        .map_err(|parse| MissionError::Step {
+            index: i,
+            line,
+            kind,
+            parse,
+        })
 }
 
 /// The line (from 1) of the `i`-th `[[step]]` header, when the steps are written as tables.
@@ -303,8 +312,7 @@ impl Mission {
         vehicle: &Vehicle,
         params: &Params,
     ) -> Result<Self, MissionError> {
-        let file: MissionFile =
-            toml::from_str(text).map_err(|e| MissionError::Parse(e.to_string()))?;
+        let file: MissionFile = toml::from_str(text).map_err(MissionError::Parse)?;
         let m = &file.mission;
         if m.name.is_empty()
             || !m

@@ -23,11 +23,13 @@
 pub mod dynamics;
 pub mod hydro;
 pub mod trim;
+pub mod validate;
 pub mod vehicle;
 
 pub use dynamics::{Commands, ModelOptions, Observation, Plant, STATE_LEN, State, idx};
 pub use hydro::HydroLoads;
 pub use trim::{Shortfall, SteadyGlide, TrimError};
+pub use validate::Invalid;
 pub use vehicle::{
     BladderSpec, HullShape, HydroCoefficients, MovableMassSpec, PointMass, Vehicle, VehicleError,
 };

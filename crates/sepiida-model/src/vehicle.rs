@@ -5,6 +5,7 @@
 //! dynamics. Every key is required: a vehicle whose file silently fell back to a default is a
 //! vehicle nobody described.
 
+use crate::validate::{End, Invalid, check};
 use serde::Deserialize;
 use thiserror::Error;
 
@@ -13,18 +14,11 @@ use thiserror::Error;
 pub enum VehicleError {
     /// The TOML did not parse, a key is missing, unknown (a typo) or of the wrong type. The
     /// message is the parser's, with the line and column of the offending text.
-    #[error("{0}")]
-    Parse(String),
+    #[error(transparent)]
+    Parse(toml::de::Error),
     /// A value parsed but lies outside what the physics allows.
-    #[error("`{key}` = {value} is out of range: allowed {allowed}")]
-    OutOfRange {
-        /// Dotted key, e.g. `environment.water_density_kg_m3`.
-        key: &'static str,
-        /// The value as written in the file.
-        value: f64,
-        /// The allowed range, with its unit.
-        allowed: String,
-    },
+    #[error(transparent)]
+    Invalid(#[from] Invalid),
 }
 
 /// A fixed point mass, e.g. trim lead giving bottom-heaviness (docs/model.md §2, m_w at r_w).
@@ -195,8 +189,7 @@ pub struct Vehicle {
 impl Vehicle {
     /// Parse and validate a vehicle file's text.
     pub fn from_toml_str(text: &str) -> Result<Self, VehicleError> {
-        let file: VehicleFile =
-            toml::from_str(text).map_err(|e| VehicleError::Parse(e.to_string()))?;
+        let file: VehicleFile = toml::from_str(text).map_err(VehicleError::Parse)?;
         file.validate()
     }
 
@@ -354,41 +347,6 @@ struct HydroSection {
 struct EnvironmentSection {
     water_density_kg_m3: f64,
     gravity_m_s2: f64,
-}
-
-/// How an end of a range is bounded.
-#[derive(Clone, Copy)]
-enum End {
-    Open(f64),
-    Closed(f64),
-}
-
-/// Check `lo <end> value <end> hi`; the message names the key, the value and the range.
-fn check(key: &'static str, value: f64, lo: End, hi: End, unit: &str) -> Result<(), VehicleError> {
-    let above = match lo {
-        End::Open(l) => value > l,
-        End::Closed(l) => value >= l,
-    };
-    let below = match hi {
-        End::Open(h) => value < h,
-        End::Closed(h) => value <= h,
-    };
-    if value.is_finite() && above && below {
-        return Ok(());
-    }
-    let (lb, l) = match lo {
-        End::Open(l) => ("(", l),
-        End::Closed(l) => ("[", l),
-    };
-    let (hb, h) = match hi {
-        End::Open(h) => (")", h),
-        End::Closed(h) => ("]", h),
-    };
-    Err(VehicleError::OutOfRange {
-        key,
-        value,
-        allowed: format!("{lb}{l}, {h}{hb} {unit}").trim_end().to_string(),
-    })
 }
 
 const CM: f64 = 0.01;

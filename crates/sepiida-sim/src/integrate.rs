@@ -329,8 +329,8 @@ pub enum Crossing {
 }
 
 /// A watched quantity g(t, y) whose zero crossing stops the integration.
-pub trait Event<const N: usize> {
-    /// The quantity; the event fires where it crosses zero in [`Event::crossing`]'s direction.
+pub trait StopCondition<const N: usize> {
+    /// The quantity; the event fires where it crosses zero in [`StopCondition::crossing`]'s direction.
     fn value(&self, t: f64, y: &[f64; N]) -> f64;
     /// The direction that fires.
     fn crossing(&self) -> Crossing;
@@ -355,7 +355,7 @@ pub fn integrate<const N: usize, S, I>(
     t: &mut f64,
     y: &mut [f64; N],
     t_end: f64,
-    events: &[&dyn Event<N>],
+    events: &[&dyn StopCondition<N>],
     mut on_step: impl FnMut(f64, f64, &[f64; N]),
 ) -> Result<Option<usize>, IntegrationError>
 where
@@ -397,7 +397,7 @@ where
 fn locate<const N: usize, S: OdeSystem<N>, I: Integrator<N>>(
     sys: &S,
     integrator: &I,
-    event: &dyn Event<N>,
+    event: &dyn StopCondition<N>,
     t0: f64,
     y0: &[f64; N],
     h: f64,
@@ -495,7 +495,7 @@ mod tests {
     }
 
     struct Zero(Crossing);
-    impl Event<2> for Zero {
+    impl StopCondition<2> for Zero {
         fn value(&self, _t: f64, y: &[f64; 2]) -> f64 {
             y[0]
         }

@@ -19,7 +19,8 @@ pub mod scenario;
 pub mod sitl;
 
 pub use integrate::{
-    Crossing, DormandPrince54, Event, IntegrationError, Integrator, OdeSystem, Rk4, integrate,
+    Crossing, DormandPrince54, IntegrationError, Integrator, OdeSystem, Rk4, StopCondition,
+    integrate,
 };
 pub use run::{DepthReached, Run, Sample, Simulation, StopReason, Summary, Surfaced};
 pub use scenario::{IntegratorChoice, Scenario, ScenarioError, ScheduledCommand};

@@ -1,6 +1,8 @@
 //! The run loop: a scenario on a vehicle, sampled for output, with a summary.
 
-use crate::integrate::{Crossing, Event, IntegrationError, Integrator, OdeSystem, integrate};
+use crate::integrate::{
+    Crossing, IntegrationError, Integrator, OdeSystem, StopCondition, integrate,
+};
 use crate::scenario::{IntegratorChoice, Scenario};
 use sepiida_model::{ModelOptions, Plant, STATE_LEN, State, Vehicle, idx};
 
@@ -36,7 +38,7 @@ impl<const N: usize> Integrator<N> for IntegratorChoice {
 
 /// Fires when the vehicle reaches the surface going up.
 pub struct Surfaced;
-impl Event<STATE_LEN> for Surfaced {
+impl StopCondition<STATE_LEN> for Surfaced {
     fn value(&self, _t: f64, y: &State) -> f64 {
         y[idx::Z]
     }
@@ -47,7 +49,7 @@ impl Event<STATE_LEN> for Surfaced {
 
 /// Fires when the vehicle reaches a depth going down.
 pub struct DepthReached(pub f64);
-impl Event<STATE_LEN> for DepthReached {
+impl StopCondition<STATE_LEN> for DepthReached {
     fn value(&self, _t: f64, y: &State) -> f64 {
         y[idx::Z] - self.0
     }
@@ -180,14 +182,14 @@ impl Simulation {
         let mut integrator = sc.integrator;
         let surfaced = Surfaced;
         let depth = sc.stop_at_depth_m.map(DepthReached);
-        let mut stops: Vec<(StopReason, &dyn Event<STATE_LEN>)> = Vec::new();
+        let mut stops: Vec<(StopReason, &dyn StopCondition<STATE_LEN>)> = Vec::new();
         if sc.stop_at_surface {
             stops.push((StopReason::Surfaced, &surfaced));
         }
         if let Some(d) = &depth {
             stops.push((StopReason::DepthReached(d.0), d));
         }
-        let events: Vec<&dyn Event<STATE_LEN>> = stops.iter().map(|s| s.1).collect();
+        let events: Vec<&dyn StopCondition<STATE_LEN>> = stops.iter().map(|s| s.1).collect();
 
         let mut t = 0.0;
         let mut y = self.initial_state();

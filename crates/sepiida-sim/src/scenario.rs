@@ -6,6 +6,7 @@
 //! value and what is allowed.
 
 use crate::integrate::{DormandPrince54, Rk4};
+use sepiida_model::validate::{End, Invalid, check};
 use sepiida_model::{Commands, MovableMassSpec, SteadyGlide, Vehicle};
 use serde::Deserialize;
 use thiserror::Error;
@@ -14,18 +15,11 @@ use thiserror::Error;
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum ScenarioError {
     /// The TOML did not parse, or a key is missing, unknown or of the wrong type.
-    #[error("{0}")]
-    Parse(String),
+    #[error(transparent)]
+    Parse(toml::de::Error),
     /// A value is out of range or inconsistent with the rest of the scenario or the vehicle.
-    #[error("`{key}` = {value} is not allowed: {allowed}")]
-    Invalid {
-        /// Dotted key, with an index for list entries (`movable_mass.pwm[3]`).
-        key: String,
-        /// The offending value as written.
-        value: String,
-        /// What is allowed instead.
-        allowed: String,
-    },
+    #[error(transparent)]
+    Invalid(#[from] Invalid),
 }
 
 fn invalid(
@@ -33,17 +27,7 @@ fn invalid(
     value: impl std::fmt::Display,
     allowed: impl Into<String>,
 ) -> ScenarioError {
-    ScenarioError::Invalid {
-        key: key.into(),
-        value: value.to_string(),
-        allowed: allowed.into(),
-    }
-}
-
-/// A limit converted between file units and SI (1000 cm³ → 1e-3 m³ → 1000.0000000000001 cm³)
-/// carries round-off; 12 significant digits are what a person wrote.
-fn tidy(x: f64) -> f64 {
-    format!("{x:.11e}").parse().unwrap_or(x)
+    ScenarioError::Invalid(Invalid::new(key, value, allowed))
 }
 
 /// Check lo ≤ v ≤ hi (or lo < v when `open_low`), with a message naming the key.
@@ -55,18 +39,13 @@ fn in_range(
     open_low: bool,
     unit: &str,
 ) -> Result<(), ScenarioError> {
-    let (lo, hi) = (tidy(lo), tidy(hi));
-    let ok = v.is_finite() && (if open_low { v > lo } else { v >= lo }) && v <= hi;
-    if ok {
-        Ok(())
+    let lo = if open_low {
+        End::Open(lo)
     } else {
-        let b = if open_low { "(" } else { "[" };
-        Err(invalid(
-            key,
-            v,
-            format!("{b}{lo}, {hi}] {unit}").trim_end().to_string(),
-        ))
-    }
+        End::Closed(lo)
+    };
+    check(key, v, lo, End::Closed(hi), unit)?;
+    Ok(())
 }
 
 // ---------------------------------------------------------------------------------------
@@ -240,8 +219,7 @@ const CM3: f64 = 1e-6;
 impl Scenario {
     /// Parse a scenario's text and validate it against `vehicle`.
     pub fn from_toml_str(text: &str, vehicle: &Vehicle) -> Result<Self, ScenarioError> {
-        let file: ScenarioFile =
-            toml::from_str(text).map_err(|e| ScenarioError::Parse(e.to_string()))?;
+        let file: ScenarioFile = toml::from_str(text).map_err(ScenarioError::Parse)?;
         file.validate(vehicle)
     }
 
@@ -392,7 +370,7 @@ impl ScenarioFile {
                             bladder_volume(&format!("ballast.volume_cm3[{i}]"), *v, vehicle)?,
                         ))
                     })
-                    .collect::<Result<Vec<_>, _>>()?
+                    .collect::<Result<Vec<_>, ScenarioError>>()?
             }
             BallastProgram::Trim => vec![(0.0, need_glide("ballast.program")?.bladder_m3)],
         };

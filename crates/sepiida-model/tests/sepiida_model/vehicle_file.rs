@@ -1,7 +1,7 @@
 //! Vehicle files: the shipped ones load, and every kind of bad input gets a message that
 //! names the key, the value and the allowed range.
 
-use sepiida_model::{PAPER_VEHICLE_TOML, ROGUE_VEHICLE_TOML, Vehicle, VehicleError};
+use sepiida_model::{Invalid, PAPER_VEHICLE_TOML, ROGUE_VEHICLE_TOML, Vehicle, VehicleError};
 
 fn with(original: &str, replacement: &str) -> String {
     assert!(
@@ -68,15 +68,11 @@ fn negative_mass_is_out_of_range() {
     let e = Vehicle::from_toml_str(&with("total_kg = 10.85", "total_kg = -10.85")).unwrap_err();
     assert_eq!(
         e,
-        VehicleError::OutOfRange {
-            key: "mass.total_kg",
-            value: -10.85,
-            allowed: "(0, 10000] kg".into()
-        }
+        VehicleError::Invalid(Invalid::new("mass.total_kg", -10.85, "(0, 10000] kg"))
     );
     assert_eq!(
         e.to_string(),
-        "`mass.total_kg` = -10.85 is out of range: allowed (0, 10000] kg"
+        "`mass.total_kg` = -10.85 is not allowed: (0, 10000] kg"
     );
 }
 
@@ -85,7 +81,7 @@ fn stroke_longer_than_the_hull_is_refused() {
     let e = error_of(&with("stroke_cm = 10.16", "stroke_cm = 95"));
     assert_eq!(
         e,
-        "`movable_mass.stroke_cm` = 95 is out of range: allowed (0, 90] cm (no longer than the hull)"
+        "`movable_mass.stroke_cm` = 95 is not allowed: (0, 90] cm (no longer than the hull)"
     );
 }
 
@@ -97,7 +93,7 @@ fn water_density_outside_990_1050_is_refused() {
             &format!("water_density_kg_m3 = {bad}"),
         ));
         assert!(e.starts_with("`environment.water_density_kg_m3` = "), "{e}");
-        assert!(e.ends_with("allowed [990, 1050] kg/m³"), "{e}");
+        assert!(e.ends_with("is not allowed: [990, 1050] kg/m³"), "{e}");
     }
     // Sea water is fine.
     Vehicle::from_toml_str(&with(
@@ -186,37 +182,37 @@ fn hull_shape_ranges_have_exact_messages() {
         (
             "tail_angle_deg = 25.0",
             "tail_angle_deg = 60.0",
-            "`hull.tail_angle_deg` = 60 is out of range: allowed [0, 53] deg (atan(3d/(2c)): a steeper Myring tail bulges out)",
+            "`hull.tail_angle_deg` = 60 is not allowed: [0, 53] deg (atan(3d/(2c)): a steeper Myring tail bulges out)",
         ),
         (
             "nose_offset_mm = 0.0",
             "nose_offset_mm = 84.14",
-            "`hull.nose_offset_mm` = 84.14 is out of range: allowed [0, 84.14) mm (shorter than hull.nose_length_mm)",
+            "`hull.nose_offset_mm` = 84.14 is not allowed: [0, 84.14) mm (shorter than hull.nose_length_mm)",
         ),
         (
             "flange_length_mm = 43.0",
             "flange_length_mm = 800.0",
-            "`hull.flange_length_mm` = 800 is out of range: allowed [0, 793] mm (part of hull.mid_length_mm)",
+            "`hull.flange_length_mm` = 800 is not allowed: [0, 793] mm (part of hull.mid_length_mm)",
         ),
         (
             "flange_radius_mm = 90.25",
             "flange_radius_mm = 200.0",
-            "`hull.flange_radius_mm` = 200 is out of range: allowed (0, 168.28] mm (at most twice the body radius)",
+            "`hull.flange_radius_mm` = 200 is not allowed: (0, 168.28] mm (at most twice the body radius)",
         ),
         (
             "nose_exponent = 2.0",
             "nose_exponent = 0.5",
-            "`hull.nose_exponent` = 0.5 is out of range: allowed [1, 10]",
+            "`hull.nose_exponent` = 0.5 is not allowed: [1, 10]",
         ),
         (
             "max_diameter_mm = 168.28",
             "max_diameter_mm = -1.0",
-            "`hull.max_diameter_mm` = -1 is out of range: allowed (0, 10000] mm",
+            "`hull.max_diameter_mm` = -1 is not allowed: (0, 10000] mm",
         ),
         (
             "tail_length_mm = 190.0",
             "tail_length_mm = 0.0",
-            "`hull.tail_length_mm` = 0 is out of range: allowed (0, 100000] mm",
+            "`hull.tail_length_mm` = 0 is not allowed: (0, 100000] mm",
         ),
     ];
     for (from, to, message) in cases {
