@@ -29,7 +29,7 @@ pub enum MissionError {
         /// The step kind as written.
         kind: String,
         /// The parser's error (shown in this message, so not also a `source`).
-        parse: toml::de::Error,
+        parse: Box<toml::de::Error>,
     },
     /// A step without a kind, or whose kind is not a string.
     #[error("step[{index}]{}: {problem}", at_line(*.line))]
@@ -292,7 +292,7 @@ fn read_step(i: usize, mut table: toml::Table, text: &str) -> Result<StepFile, M
             index: i,
             line,
             kind,
-            parse,
+            parse: Box::new(parse),
         })
 }
 

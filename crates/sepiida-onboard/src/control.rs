@@ -31,7 +31,7 @@ use sepiida_link::VehicleLink;
 use super::data_dir::Storage;
 use super::files::ServedFiles;
 use super::net::{Datagram, Net, Peers};
-use super::plant::Plant;
+use super::plant::FlightTarget;
 use super::signal;
 
 /// Datagrams handled per cycle at most: 100 000 a second at 50 Hz, ten times the flood the
@@ -122,7 +122,12 @@ struct LinkSide<'a> {
 
 impl LinkSide<'_> {
     /// Decode and act on one datagram, send the replies, and count its cost in `budget`.
-    fn handle<P: Plant>(&mut self, plant: &mut P, (datagram, from): Datagram, budget: &mut Budget) {
+    fn handle<P: FlightTarget>(
+        &mut self,
+        plant: &mut P,
+        (datagram, from): Datagram,
+        budget: &mut Budget,
+    ) {
         let t0 = Instant::now();
         let before = self.link.stats().frames_in;
         self.out.clear();
@@ -159,7 +164,7 @@ impl LinkSide<'_> {
 pub const GUARD: Duration = Duration::from_micros(500);
 
 /// Run the loop until the duration is over, a signal asks for a stop, or the plant fails.
-pub fn run<P: Plant>(plant: &mut P, w: Wiring<'_>) -> LoopReport {
+pub fn run<P: FlightTarget>(plant: &mut P, w: Wiring<'_>) -> LoopReport {
     let Wiring {
         link,
         files,

@@ -74,7 +74,7 @@ use sepiida_sim::sitl::{Sitl, SitlConfig};
 pub use crate::failure::{Classify, Failure, report_exit};
 use crate::vehicle_file::load_vehicle;
 use data_dir::{DataDir, Storage};
-use plant::{HardwarePlant, Plant, SimPlant};
+use plant::{FlightTarget, HardwarePlant, SimPlant};
 
 /// Exit statuses of `fly` (and of the `sepiida-onboard` binary).
 pub const EXIT_STATUS_HELP: &str = "\
@@ -111,7 +111,7 @@ pub struct FlyArgs {
     /// Where telemetry goes, besides every address a valid frame came from in the last 10 s.
     #[arg(long, value_name = "ADDR", default_value = "127.0.0.1:14550")]
     gcs: SocketAddr,
-    /// Data folder: logs/flight-<n>.mcap, mission.toml, params.toml, signing-timestamp.
+    /// Data folder: logs/flight-N.mcap, mission.toml, params.toml, signing-timestamp.
     #[arg(long, value_name = "DIR", default_value = "fly-data")]
     data_dir: PathBuf,
     /// MAVLink 2 signing key file (64 hex digits, `sepiida gcs key` makes one). With it,
@@ -274,7 +274,7 @@ fn signature_clock(persisted: Option<u64>) -> SignatureClock {
 }
 
 /// Fly `plant` until the duration ends or a signal asks, then finish and summarise.
-fn fly<P: Plant>(
+fn fly<P: FlightTarget>(
     mut plant: P,
     mut net: net::Net,
     a: &FlyArgs,

@@ -21,7 +21,7 @@ use super::control::{self, LoopReport, Wiring};
 use super::data_dir::{DataDir, Storage, StorageReport};
 use super::files::ServedFiles;
 use super::net::{Net, Peers};
-use super::plant::{Plant, SimPlant};
+use super::plant::{FlightTarget, SimPlant};
 
 /// A ground station on its own UDP socket (an ephemeral port: it gets answers as a peer).
 struct Ground {

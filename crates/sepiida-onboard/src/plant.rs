@@ -20,8 +20,9 @@ use sepiida_sim::sitl::Sitl;
 
 use crate::flight_log::{FlightLog, write_events};
 
-/// The flight software and what it flies.
-pub trait Plant {
+/// The flight software and what it flies: the simulated vehicle or the drivers (not
+/// `sepiida_model::Plant`, the equations of motion).
+pub trait FlightTarget {
     fn flight_software(&mut self) -> &mut FlightSoftware;
     /// The flight software's clock now (s): what the link is given as its time.
     fn now_s(&self) -> f64;
@@ -52,7 +53,7 @@ impl SimPlant {
     }
 }
 
-impl Plant for SimPlant {
+impl FlightTarget for SimPlant {
     fn flight_software(&mut self) -> &mut FlightSoftware {
         self.sitl.flight_software()
     }
@@ -101,7 +102,7 @@ impl<I2C, PWM, OUT, IN, C> HardwarePlant<I2C, PWM, OUT, IN, C> {
     }
 }
 
-impl<I2C, PWM, OUT, IN, C> Plant for HardwarePlant<I2C, PWM, OUT, IN, C>
+impl<I2C, PWM, OUT, IN, C> FlightTarget for HardwarePlant<I2C, PWM, OUT, IN, C>
 where
     I2C: I2c,
     PWM: SetDutyCycle,

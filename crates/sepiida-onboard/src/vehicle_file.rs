@@ -2,7 +2,7 @@
 //!
 //! The model's messages already name the key, the value and the allowed range; what it
 //! cannot know is which file the text came from, so every error here is wrapped in
-//! "vehicle file <path>". Shared by the onboard program and every desk command.
+//! "vehicle file PATH". Shared by the onboard program and every desk command.
 
 use std::fs;
 use std::path::Path;

@@ -191,7 +191,7 @@ fn check_positive(flag: &str, v: f64, unit: &str) -> anyhow::Result<()> {
     }
 }
 
-/// The vehicle file's [hull] shape as the hull crate's Myring parameters.
+/// The vehicle file's `[hull]` shape as the hull crate's Myring parameters.
 fn myring(s: &HullShape) -> MyringHull {
     MyringHull {
         nose_length_m: s.nose_length_m,

@@ -2,7 +2,7 @@
 //!
 //! The libraries' messages already name the key, the value and the allowed range; what they
 //! cannot know is which file the text came from, so every error here is wrapped in
-//! "vehicle file <path>" or "scenario file <path>".
+//! "vehicle file PATH" or "scenario file PATH".
 
 use std::path::Path;
 

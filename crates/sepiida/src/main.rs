@@ -1,9 +1,15 @@
 //! `sepiida`: the one binary of the Sepiida glider software.
 //!
-//! Thin by design (docs/architecture.md): argument parsing, file I/O and the wiring of
-//! `sepiida-model`, `sepiida-sim` and `sepiida-report`. The physics and the validation of
-//! every input live in those libraries; this crate names the file an error came from and
-//! maps it to an exit status.
+//! Thin by design (docs/architecture.md): this file is the list of commands and their
+//! dispatch; each command's arguments and wiring live in its module (`simulate`, `trim`,
+//! `hull`, `sitl`, `gcs`; `fly` is `sepiida-onboard`). The physics, the flight software,
+//! the link and the validation of every input live in the library crates; this crate names
+//! the file an error came from and maps it to an exit status.
+
+// The doc comments on the argument structs are clap's --help text, written for a terminal:
+// there `[hull]` is a table of the vehicle file, `[default: …]` clap's own notation and
+// `<mission name>` a placeholder, not intra-doc links or HTML.
+#![allow(rustdoc::broken_intra_doc_links, rustdoc::invalid_html_tags)]
 
 mod failure;
 mod gcs;
@@ -15,10 +21,9 @@ mod simulate;
 mod sitl;
 mod trim;
 
-use std::path::PathBuf;
 use std::process::ExitCode;
 
-use clap::{Args, Parser, Subcommand};
+use clap::{Parser, Subcommand};
 
 /// Exit statuses, documented in `--help` so that scripts can rely on them: one table for
 /// every command (the README has it too).
@@ -38,11 +43,11 @@ const EXIT_STATUS_HELP: &str = failure::EXIT_STATUSES;
 )]
 struct Cli {
     #[command(subcommand)]
-    command: Command,
+    command: Action,
 }
 
 #[derive(Debug, Subcommand)]
-enum Command {
+enum Action {
     /// Run a scenario and write its time series, figures and summary.
     ///
     /// Writes into the output folder: timeseries.csv (one column per quantity, the unit in
@@ -52,10 +57,10 @@ enum Command {
     /// downward, and speed; angle of attack and glide path too when the run reaches the
     /// vehicle's envelope_min_speed) and summary.txt (the summary printed at the end).
     #[command(after_help = EXIT_STATUS_HELP)]
-    Simulate(SimulateArgs),
+    Simulate(simulate::SimulateArgs),
     /// Solve the steady glide for a glide-path angle and speed.
     #[command(after_help = EXIT_STATUS_HELP)]
-    Trim(TrimArgs),
+    Trim(trim::TrimArgs),
     /// List the built-in paper scenarios.
     Scenarios,
     /// Hull design report: Myring geometry, hydrostatics, added mass, drag/lift, pressure hull,
@@ -93,60 +98,20 @@ enum Command {
     Gcs(gcs::GcsArgs),
 }
 
-#[derive(Debug, Args)]
-struct SimulateArgs {
-    /// Scenario file (TOML), or the name of a built-in paper scenario, e.g.
-    /// fig18-mass-steps or its prefix fig18 (`sepiida scenarios` lists them); a file of that
-    /// name wins.
-    /// Without it, the built-in Fig. 15 PWM staircase runs.
-    #[arg(value_name = "FILE|NAME")]
-    scenario: Option<PathBuf>,
-    /// Vehicle file (TOML). Without it, the built-in paper vehicle (vehicles/sepiida.toml).
-    #[arg(long, value_name = "FILE")]
-    vehicle: Option<PathBuf>,
-    /// Output folder, created if missing [default: out/<scenario name>].
-    #[arg(long, value_name = "DIR")]
-    out: Option<PathBuf>,
-    /// Write only timeseries.csv and summary.txt, not the PNG/SVG figures.
-    #[arg(long)]
-    no_plots: bool,
-}
-
-#[derive(Debug, Args)]
-struct TrimArgs {
-    /// Glide-path angle ξ (deg); negative descends, e.g. --glide-angle -30.
-    // A descending glide is the common request, so `-30` must read as a value, not a flag.
-    #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
-    glide_angle: f64,
-    /// Speed through the water V (m/s).
-    // Negative numbers pass through to the solver, whose message names the allowed range,
-    // rather than being misread as flags.
-    #[arg(long, value_name = "M_S", allow_negative_numbers = true)]
-    speed: f64,
-    /// Vehicle file (TOML). Without it, the built-in paper vehicle (vehicles/sepiida.toml).
-    #[arg(long, value_name = "FILE")]
-    vehicle: Option<PathBuf>,
-}
-
 fn main() -> ExitCode {
     // Clap exits with status 2 on a bad argument and 0 for --help/--version, which is the
     // convention documented above.
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Simulate(a) => simulate::run(&simulate::Request {
-            scenario: a.scenario,
-            vehicle: a.vehicle,
-            out: a.out,
-            plots: !a.no_plots,
-        }),
-        Command::Trim(a) => trim::run(a.glide_angle, a.speed, a.vehicle.as_deref()),
-        Command::Scenarios => scenarios::run(),
-        Command::Hull(a) => hull::run(a),
-        Command::Sitl(a) => sitl::run(a),
-        Command::Params(a) => sitl::params_cmd::run(a),
-        Command::Mission(a) => sitl::mission_cmd::run(a),
-        Command::Fly(a) => sepiida_onboard::run(a),
-        Command::Gcs(a) => gcs::run(a),
+        Action::Simulate(a) => simulate::run(&a),
+        Action::Trim(a) => trim::run(a),
+        Action::Scenarios => scenarios::run(),
+        Action::Hull(a) => hull::run(a),
+        Action::Sitl(a) => sitl::run(a),
+        Action::Params(a) => sitl::params_cmd::run(a),
+        Action::Mission(a) => sitl::mission_cmd::run(a),
+        Action::Fly(a) => sepiida_onboard::run(a),
+        Action::Gcs(a) => gcs::run(a),
     };
     failure::report_exit(result)
 }
@@ -167,7 +132,7 @@ mod tests {
             Cli::try_parse_from(["sepiida", "trim", "--glide-angle", "-30", "--speed", "0.3"])
                 .expect("a negative angle parses");
         match cli.command {
-            Command::Trim(a) => assert_eq!(a.glide_angle, -30.0),
+            Action::Trim(a) => assert_eq!(a.glide_angle, -30.0),
             other => panic!("parsed as {other:?}"),
         }
     }

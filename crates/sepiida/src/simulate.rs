@@ -12,6 +12,7 @@ use std::time::Instant;
 
 use crate::output::{PROGRESS_STEPS, prepare_out_dir, progress_bar, write_csv};
 use anyhow::Context;
+use clap::Args;
 use sepiida_report::{render_png, render_svg};
 use sepiida_sim::Simulation;
 
@@ -19,16 +20,23 @@ use crate::failure::{Classify, Failure};
 use crate::inputs::{load_scenario, load_vehicle};
 
 /// What `sepiida simulate` was asked to do.
-#[derive(Debug)]
-pub struct Request {
-    /// Scenario file; `None` for the built-in Fig. 15 staircase.
+#[derive(Debug, Args)]
+pub struct SimulateArgs {
+    /// Scenario file (TOML), or the name of a built-in paper scenario, e.g.
+    /// fig18-mass-steps or its prefix fig18 (`sepiida scenarios` lists them); a file of that
+    /// name wins.
+    /// Without it, the built-in Fig. 15 PWM staircase runs.
+    #[arg(value_name = "FILE|NAME")]
     pub scenario: Option<PathBuf>,
-    /// Vehicle file; `None` for the built-in paper vehicle.
+    /// Vehicle file (TOML). Without it, the built-in paper vehicle (vehicles/sepiida.toml).
+    #[arg(long, value_name = "FILE")]
     pub vehicle: Option<PathBuf>,
-    /// Output folder; `None` for `out/<scenario name>`.
+    /// Output folder, created if missing [default: out/<scenario name>].
+    #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
-    /// Draw the PNG/SVG figures.
-    pub plots: bool,
+    /// Write only timeseries.csv and summary.txt, not the PNG/SVG figures.
+    #[arg(long)]
+    pub no_plots: bool,
 }
 
 /// Every file `simulate` writes: a folder holding only these is an earlier run, rerun into.
@@ -41,7 +49,7 @@ const OUTPUT_FILES: [&str; 6] = [
     "summary.txt",
 ];
 
-pub fn run(req: &Request) -> Result<ExitCode, Failure> {
+pub fn run(req: &SimulateArgs) -> Result<ExitCode, Failure> {
     // Validate both inputs before touching the file system, so that a typo costs nothing.
     let (vehicle, vehicle_origin) = load_vehicle(req.vehicle.as_deref())?;
     let (scenario, scenario_origin) = load_scenario(req.scenario.as_deref(), &vehicle)?;
@@ -75,7 +83,7 @@ pub fn run(req: &Request) -> Result<ExitCode, Failure> {
     write_csv(&table, &csv_path).run_failed()?;
     files.push(csv_path);
 
-    if req.plots {
+    if !req.no_plots {
         let plot_table = figures::with_plot_columns(table, &run, &vehicle)
             .context("cannot build the plotted series")
             .run_failed()?;

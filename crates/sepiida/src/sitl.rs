@@ -32,7 +32,7 @@ use crate::inputs::load_vehicle;
 use analysis::Row;
 use flight_log::FlightLog;
 use sepiida_onboard::{flight_log, params_file};
-use setup::ParamSet;
+use setup::ParamOverride;
 
 /// Exit statuses of `sitl`, which adds one for a mission that did not complete.
 pub const EXIT_STATUS_HELP: &str = "\
@@ -61,7 +61,7 @@ pub struct SitlArgs {
     /// Set a parameter on top of the file, e.g. --param PIT_KP=0.4 (repeatable). A value out
     /// of its bounds is refused.
     #[arg(long = "param", value_name = "NAME=VALUE", value_parser = setup::parse_param_set)]
-    param: Vec<ParamSet>,
+    param: Vec<ParamOverride>,
     /// Inject a fault at a simulated time, e.g. --inject leak@60 (repeatable). Faults:
     /// leak, pressure-fail, imu-freeze, mass-stall, mass-runaway, link-loss, low-battery,
     /// flood, light.

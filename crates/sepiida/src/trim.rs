@@ -2,15 +2,37 @@
 //! can fly it.
 
 use std::fmt::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+use clap::Args;
 use sepiida_model::{SteadyGlide, Vehicle};
 
 use crate::failure::{Classify, Failure};
 use crate::inputs::{Origin, load_vehicle};
 
-pub fn run(
+/// What `sepiida trim` was asked to do.
+#[derive(Debug, Args)]
+pub struct TrimArgs {
+    /// Glide-path angle ξ (deg); negative descends, e.g. --glide-angle -30.
+    // A descending glide is the common request, so `-30` must read as a value, not a flag.
+    #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
+    pub glide_angle: f64,
+    /// Speed through the water V (m/s).
+    // Negative numbers pass through to the solver, whose message names the allowed range,
+    // rather than being misread as flags.
+    #[arg(long, value_name = "M_S", allow_negative_numbers = true)]
+    pub speed: f64,
+    /// Vehicle file (TOML). Without it, the built-in paper vehicle (vehicles/sepiida.toml).
+    #[arg(long, value_name = "FILE")]
+    pub vehicle: Option<PathBuf>,
+}
+
+pub fn run(a: TrimArgs) -> Result<ExitCode, Failure> {
+    solve(a.glide_angle, a.speed, a.vehicle.as_deref())
+}
+
+fn solve(
     glide_angle_deg: f64,
     speed_m_s: f64,
     vehicle: Option<&Path>,

@@ -15,13 +15,13 @@ use sepiida_onboard::params_file;
 
 /// One `--param NAME=VALUE`.
 #[derive(Debug, Clone, PartialEq)]
-pub struct ParamSet {
+pub struct ParamOverride {
     pub name: String,
     pub value: f64,
 }
 
 /// Clap's parser for `--param`: the shape only; the bounds are the registry's to check.
-pub fn parse_param_set(text: &str) -> Result<ParamSet, String> {
+pub fn parse_param_set(text: &str) -> Result<ParamOverride, String> {
     let (name, value) = text
         .split_once('=')
         .ok_or_else(|| format!("`{text}` is not NAME=VALUE (e.g. PIT_KP=0.4)"))?;
@@ -29,7 +29,7 @@ pub fn parse_param_set(text: &str) -> Result<ParamSet, String> {
         .trim()
         .parse()
         .map_err(|_| format!("`{text}`: the value `{value}` is not a number"))?;
-    Ok(ParamSet {
+    Ok(ParamOverride {
         name: name.trim().to_string(),
         value,
     })
@@ -46,7 +46,10 @@ fn case_hint(name: &str) -> String {
 }
 
 /// The parameters in force, and where they came from (for the summary).
-pub fn load_params(file: Option<&Path>, sets: &[ParamSet]) -> Result<(Registry, String), Failure> {
+pub fn load_params(
+    file: Option<&Path>,
+    sets: &[ParamOverride],
+) -> Result<(Registry, String), Failure> {
     let (mut registry, mut origin) = match file {
         Some(path) => (
             params_file::load(path).bad_input()?,
@@ -91,7 +94,7 @@ mod tests {
     fn param_sets_parse_and_bad_shapes_say_why() {
         assert_eq!(
             parse_param_set("PIT_KP=0.4"),
-            Ok(ParamSet {
+            Ok(ParamOverride {
                 name: "PIT_KP".into(),
                 value: 0.4
             })
@@ -110,7 +113,7 @@ mod tests {
 
     #[test]
     fn a_refused_set_names_the_parameter_and_the_range() {
-        let sets = [ParamSet {
+        let sets = [ParamOverride {
             name: "PIT_KP".into(),
             value: 9.0,
         }];
