@@ -7,7 +7,7 @@ use crate::control::{
 };
 use crate::estimate::{DepthEstimate, DepthEstimator, PitchEstimate, PitchEstimator};
 use crate::hal::{Device, Devices};
-use crate::mission::{MassSetpoint, Mission, MissionEngine, MissionEvent};
+use crate::mission::{DepthIntent, MassSetpoint, Mission, MissionEngine, MissionEvent};
 use crate::params::{ParamError, Registry};
 use sepiida_model::Vehicle;
 
@@ -22,7 +22,9 @@ pub enum Mode {
     Complete,
     /// Recovery after an abort: full buoyancy, nose up, until surfaced.
     Abort(AbortReason),
-    /// Recovered at the surface after an abort; still buoyant.
+    /// Recovered at the surface after an abort; still buoyant. Known from the depth, or,
+    /// without a valid depth, presumed once the recovery has had the time to bring the
+    /// vehicle up (RECOV_ASC_MIN); the cycle record's depth validity tells which.
     Surfaced(AbortReason),
 }
 
@@ -47,7 +49,17 @@ impl Mode {
 /// A [`Mode`] without its payload. Written as `"IDLE"`, `"MISSION"`, … in flight logs and
 /// text; code compares the variants, so a renamed mode does not compile rather than
 /// silently breaking telemetry.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Hash,
+    serde::Serialize,
+    serde::Deserialize,
+    schemars::JsonSchema,
+)]
 #[serde(rename_all = "SCREAMING_SNAKE_CASE")]
 pub enum ModeKind {
     /// No mission running; actuators held.
@@ -91,7 +103,7 @@ impl std::fmt::Display for ModeKind {
 }
 
 /// Something that happened this cycle.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, schemars::JsonSchema)]
 pub enum Event {
     /// From the mission engine.
     Mission(MissionEvent),
@@ -101,9 +113,9 @@ pub enum Event {
     Warning(Warning),
     /// Recovered at the surface.
     Surfaced,
-    /// A device read or command failed.
+    /// A device read or command failed (which device).
     DeviceFault(Device),
-    /// The step came late by this many periods.
+    /// The step came late by this many control periods (periods).
     MissedDeadline(u64),
     /// A tare was asked for away from the surface and not done.
     TareRefused {
@@ -113,13 +125,13 @@ pub enum Event {
 }
 
 /// Everything about one cycle, for the log and the link.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, schemars::JsonSchema)]
 pub struct CycleRecord {
     /// Time (s).
     pub t_s: f64,
     /// Mode.
     pub mode: ModeKind,
-    /// Active mission step.
+    /// Active mission step (index, from 0).
     pub step: Option<usize>,
     /// Pitch estimate.
     pub pitch: PitchEstimate,
@@ -141,7 +153,7 @@ pub struct CycleRecord {
     pub bladder_volume_m3: Option<f64>,
     /// Battery voltage (V).
     pub battery_v: Option<f64>,
-    /// Deadlines missed so far.
+    /// Deadlines missed so far (count).
     pub missed_deadlines: u64,
     /// What happened.
     pub events: Vec<Event>,
@@ -171,6 +183,12 @@ pub struct FlightSoftware {
     shaper: Option<MassShaper>,
     mission: Option<MissionEngine>,
     mission_start_s: f64,
+    /// The deepest the running mission may go (m), fixed at its first valid depth.
+    mission_depth_limit_m: Option<f64>,
+    /// The last valid depth estimate: (time, depth, rate), for a recovery without one.
+    last_valid_depth: Option<(f64, f64, f64)>,
+    /// When the recovery began (s).
+    abort_started_s: Option<f64>,
     supervisor: AbortSupervisor,
     mode: Mode,
     last_step_s: Option<f64>,
@@ -199,6 +217,9 @@ impl FlightSoftware {
             shaper: None,
             mission: None,
             mission_start_s: 0.0,
+            mission_depth_limit_m: None,
+            last_valid_depth: None,
+            abort_started_s: None,
             supervisor: AbortSupervisor::default(),
             mode: Mode::Idle,
             last_step_s: None,
@@ -268,6 +289,7 @@ impl FlightSoftware {
         self.tare_requested = engine.mission().tare_at_start;
         self.pending.extend(events.into_iter().map(Event::Mission));
         self.mission_start_s = t;
+        self.mission_depth_limit_m = None;
         self.mode = Mode::Mission;
         Ok(())
     }
@@ -290,6 +312,17 @@ impl FlightSoftware {
         }
     }
 
+    /// Come up recovering: the host's start-up self-test refused arming (devices missing or
+    /// faulty, or a restart at depth), so instead of not running at all the flight software
+    /// runs the recovery (bladder full, mass full aft) from its first step, with whatever
+    /// devices still answer, until it is surfaced. Mission start and upload are refused from
+    /// then on, as after any abort; the abort event carries `why`.
+    pub fn start_recovery(&mut self, why: String) {
+        if let Some(r) = self.supervisor.start_recovery(why) {
+            self.enter_abort(r);
+        }
+    }
+
     /// A heartbeat from the ground station arrived.
     pub fn link_heartbeat(&mut self) {
         self.last_heartbeat_s = Some(self.last_step_s.unwrap_or(0.0));
@@ -302,7 +335,24 @@ impl FlightSoftware {
 
     fn enter_abort(&mut self, reason: AbortReason) {
         self.pending.push(Event::Abort(reason.clone()));
+        // Before the first step the host's clock is not known yet (on the vehicle it counts
+        // from boot): the recovery's start is then that step's time.
+        self.abort_started_s = self.last_step_s;
         self.mode = Mode::Abort(reason);
+    }
+
+    /// Without a valid depth, the time by which the recovery has certainly brought the
+    /// vehicle up: the bladder filled from empty at full flow, while the vehicle may still
+    /// sink at its last known rate, then the ascent from that depth at RECOV_ASC_MIN. With
+    /// no valid depth ever, the vehicle is assumed to have been at DEP_ABORT.
+    fn presumed_surfaced_by_s(&self, abort_s: f64, p: &crate::params::Params) -> f64 {
+        let fill_s = self.vehicle.bladder.capacity_m3 / self.vehicle.bladder.max_flow_m3_s;
+        let z_bound = match self.last_valid_depth {
+            // Sinking at the last rate from the last sample until the bladder is full.
+            Some((t, z, rate)) => z + rate.max(0.0) * ((abort_s - t).max(0.0) + fill_s),
+            None => p.depth_abort_m,
+        };
+        abort_s + fill_s + z_bound.max(0.0) / p.recovery_ascent_m_s
     }
 
     /// One cycle. Call at LOOP_HZ; a late call is counted as missed deadlines.
@@ -323,6 +373,9 @@ impl FlightSoftware {
             None => period,
         };
         self.last_step_s = Some(t);
+        if matches!(self.mode, Mode::Abort(_)) && self.abort_started_s.is_none() {
+            self.abort_started_s = Some(t);
+        }
         if self.last_heartbeat_s.is_none() && self.mode == Mode::Mission {
             // The link timeout runs from the mission start if no heartbeat ever came.
             self.last_heartbeat_s = Some(self.mission_start_s);
@@ -391,7 +444,10 @@ impl FlightSoftware {
                 mass_position.unwrap_or(0.5 * self.vehicle.movable.stroke_m),
             )
         });
-        let (setpoint, bladder, depth_changing) = match &self.mode {
+        if depth.validity.is_valid() {
+            self.last_valid_depth = Some((t, depth.depth_m, depth.rate_m_s));
+        }
+        let (setpoint, bladder, depth_intent) = match &self.mode {
             Mode::Mission => {
                 let engine = self
                     .mission
@@ -403,13 +459,20 @@ impl FlightSoftware {
                 if engine.is_complete() {
                     self.mode = Mode::Complete;
                 }
-                (g.mass, g.bladder_m3, g.depth_changing)
+                if self.mission_depth_limit_m.is_none() && depth.validity.is_valid() {
+                    let deepest = engine.mission().deepest_target_m().unwrap_or(0.0);
+                    self.mission_depth_limit_m =
+                        Some(deepest.max(depth.depth_m) + p.depth_margin_m);
+                }
+                (g.mass, g.bladder_m3, g.depth)
             }
             // Recovery: full buoyancy, mass full aft (nose up).
-            Mode::Abort(_) | Mode::Surfaced(_) => {
-                (MassSetpoint::Position(0.0), Some(capacity), false)
-            }
-            Mode::Idle | Mode::Complete => (MassSetpoint::Hold, None, false),
+            Mode::Abort(_) | Mode::Surfaced(_) => (
+                MassSetpoint::Position(0.0),
+                Some(capacity),
+                DepthIntent::Free,
+            ),
+            Mode::Idle | Mode::Complete => (MassSetpoint::Hold, None, DepthIntent::Free),
         };
 
         // Control.
@@ -466,7 +529,10 @@ impl FlightSoftware {
                         .map_or(f64::INFINITY, |m| m.mission().time_limit_s),
                 )
             }),
-            depth_changing,
+            depth_intent,
+            depth_limit_m: (self.mode == Mode::Mission)
+                .then_some(self.mission_depth_limit_m)
+                .flatten(),
         };
         let (abort, warning) = self.supervisor.check(&obs, &p);
         if let Some(w) = warning {
@@ -474,14 +540,17 @@ impl FlightSoftware {
         }
         if let Some(reason) = abort {
             events.push(Event::Abort(reason.clone()));
+            self.abort_started_s = Some(t);
             self.mode = Mode::Abort(reason);
         }
-        if let Mode::Abort(reason) = &self.mode
-            && depth.validity.is_valid()
-            && depth.depth_m <= p.surfaced_depth_m
-        {
-            events.push(Event::Surfaced);
-            self.mode = Mode::Surfaced(reason.clone());
+        if let Mode::Abort(reason) = &self.mode {
+            let known = depth.validity.is_valid() && depth.depth_m <= p.surfaced_depth_m;
+            let presumed = !depth.validity.is_valid()
+                && t >= self.presumed_surfaced_by_s(self.abort_started_s.unwrap_or(t), &p);
+            if known || presumed {
+                events.push(Event::Surfaced);
+                self.mode = Mode::Surfaced(reason.clone());
+            }
         }
 
         CycleRecord {

@@ -7,7 +7,17 @@
 use thiserror::Error;
 
 /// One of the devices behind [`Devices`]. Written `"pressure"`, `"imu"`, … in logs and text.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Hash,
+    serde::Serialize,
+    serde::Deserialize,
+    schemars::JsonSchema,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum Device {
     /// The external pressure (depth) sensor.

@@ -27,8 +27,8 @@
 
 use mavlink::dialects::common::*;
 use mavlink::types::CharArray;
-use sepiida_fsw::ModeKind;
 use sepiida_fsw::params::{ParamKind, ParamSpec};
+use sepiida_fsw::{Mode, ModeKind};
 
 /// The flight-software mode as MAVLink sees it (the `custom_mode` values).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -55,6 +55,11 @@ impl GliderMode {
         GliderMode::Abort,
         GliderMode::Surfaced,
     ];
+
+    /// The flight software's mode as MAVLink spells it.
+    pub fn of(mode: &Mode) -> Self {
+        mode.kind().into()
+    }
 
     /// From HEARTBEAT or DO_SET_MODE `custom_mode`.
     pub fn from_custom_mode(v: u32) -> Option<Self> {
@@ -119,6 +124,20 @@ impl From<ModeKind> for GliderMode {
     }
 }
 
+/// How an abort's STATUSTEXT begins (`ABORT <code>: <reason>`, sent at EMERGENCY severity),
+/// so that a ground station can tell one from the vehicle's other texts.
+pub const ABORT_TEXT_PREFIX: &str = "ABORT ";
+
+/// The STATUSTEXT of an abort.
+pub fn abort_text(reason: &sepiida_fsw::abort::AbortReason) -> String {
+    format!("{ABORT_TEXT_PREFIX}{}: {reason}", reason.code())
+}
+
+/// A STATUSTEXT that reports an abort: EMERGENCY severity, or an abort's text.
+pub fn is_abort_text(severity: MavSeverity, text: &str) -> bool {
+    severity == MavSeverity::MAV_SEVERITY_EMERGENCY || text.starts_with(ABORT_TEXT_PREFIX)
+}
+
 /// The vehicle's HEARTBEAT in `mode`.
 pub fn heartbeat(mode: GliderMode) -> MavMessage {
     MavMessage::HEARTBEAT(HEARTBEAT_DATA {
@@ -152,10 +171,44 @@ pub fn text_of<const N: usize>(c: &CharArray<N>) -> String {
 /// Longest STATUSTEXT we send, in chunks of 50 bytes (the rest is cut).
 pub const MAX_STATUSTEXT_LEN: usize = 4 * 50;
 
-/// STATUSTEXT messages for `text`: one when it fits in 50 bytes, else chunks sharing the
-/// non-zero `id` with `chunk_seq` 0, 1, … (MAVLink 2 long STATUSTEXT); the last chunk is
-/// shorter than 50 bytes (an empty one is added if needed) so the receiver knows it ended.
+/// `text` in ASCII: the units and signs our messages use (m·s, cm³, µs, °, ≤, −, …) spelt
+/// out, anything else as `?`. STATUSTEXT is a `char` array: pymavlink decodes it as ASCII,
+/// and a client that does not reassemble UTF-8 across chunks would show broken characters.
+pub fn ascii_safe(text: &str) -> std::borrow::Cow<'_, str> {
+    if text.is_ascii() {
+        return std::borrow::Cow::Borrowed(text);
+    }
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        match c {
+            c if c.is_ascii() => out.push(c),
+            '·' | '×' => out.push('*'),
+            '²' => out.push_str("^2"),
+            '³' => out.push_str("^3"),
+            'µ' | 'μ' => out.push('u'),
+            '°' => out.push_str(" deg"),
+            '≤' => out.push_str("<="),
+            '≥' => out.push_str(">="),
+            '±' => out.push_str("+/-"),
+            '−' | '–' | '—' => out.push('-'),
+            '…' => out.push_str("..."),
+            '→' => out.push_str("->"),
+            '‘' | '’' => out.push('\''),
+            '“' | '”' => out.push('"'),
+            'θ' => out.push_str("theta"),
+            _ => out.push('?'),
+        }
+    }
+    std::borrow::Cow::Owned(out)
+}
+
+/// STATUSTEXT messages for `text` (made ASCII by [`ascii_safe`]): one when it fits in 50
+/// bytes, else chunks sharing the non-zero `id` with `chunk_seq` 0, 1, … (MAVLink 2 long
+/// STATUSTEXT); the last chunk is shorter than 50 bytes (an empty one is added if needed) so
+/// the receiver knows it ended.
 pub fn statustext(severity: MavSeverity, text: &str, id: u16) -> Vec<MavMessage> {
+    let text = ascii_safe(text);
+    let text = text.as_ref();
     let mut end = text.len().min(MAX_STATUSTEXT_LEN);
     while !text.is_char_boundary(end) {
         end -= 1;

@@ -17,8 +17,8 @@
 //!   dropping and counting when it is full, so a flood costs the loop at most its link
 //!   budget;
 //! - a storage thread (`data_dir`) does the fsyncs (parameters after every accepted
-//!   PARAM_SET, the signature timestamp every 10 s), which on an SD card can take longer
-//!   than a control period.
+//!   PARAM_SET, the signature timestamp whenever it moved 5 s), which on an SD card can take
+//!   longer than a control period.
 //!
 //! The log (MCAP, flushed every second of log time) and the FTP file service are on the
 //! loop's thread: neither syncs, and serving the log between writes is what makes a live
@@ -65,7 +65,7 @@ use anyhow::{Context, anyhow};
 use clap::{ArgGroup, Args};
 use sepiida_fsw::FlightSoftware;
 use sepiida_fsw::params::Registry;
-use sepiida_link::signing::{EPOCH_2015_UNIX_S, PERSIST_INTERVAL_S, TICKS_PER_S};
+use sepiida_link::signing::{EPOCH_2015_UNIX_S, TICKS_PER_S};
 use sepiida_link::{
     SignatureClock, SigningKey, SigningSetup, VehicleConfig, VehicleLink, mission_from_upload,
 };
@@ -80,9 +80,13 @@ use plant::{FlightTarget, HardwarePlant, SimPlant};
 pub const EXIT_STATUS_HELP: &str = "\
 Exit status:
   0  the flight ran to --duration, or was stopped by SIGINT/SIGTERM
-  1  the run failed: the socket, the flight log or the simulation
-  2  an input file or argument is invalid, a bus or pin the device file names cannot be
-     opened, or the start-up self-test refused arming (the report says which device)";
+  1  the run failed: the socket, the flight log, the simulation, or (--hardware) the GPIO
+     chip, a GPIO line or the PWM the device file names cannot be opened (a retry may find
+     it: udev, a driver still loading); an I2C bus that cannot be opened is a self-test fault
+  2  an input file or argument is invalid (a restart cannot fix it)
+A start-up self-test that refuses arming (a device missing or faulty, or a pressure that is
+not the surface's: a restart at depth) does not exit: the vehicle comes up recovering
+(bladder full, mass aft) with whatever devices work, and says so over the link.";
 
 /// Start depth of the simulated vehicle (m): below the surface, so it can be flown at once.
 const DEFAULT_DEPTH_M: f64 = 3.0;
@@ -115,9 +119,15 @@ pub struct FlyArgs {
     #[arg(long, value_name = "DIR", default_value = "fly-data")]
     data_dir: PathBuf,
     /// MAVLink 2 signing key file (64 hex digits, `sepiida gcs key` makes one). With it,
-    /// unsigned commands, parameter sets and uploads are refused; reads stay open.
+    /// unsigned commands, parameter sets and uploads are refused; reads stay open unless
+    /// --signed-only.
     #[arg(long, value_name = "FILE")]
     key: Option<PathBuf>,
+    /// With --key: answer signed frames only. Unsigned reads (parameter list, log and
+    /// mission download) get no answer, and a peer that sent nothing signed gets no
+    /// telemetry (the configured --gcs address still does).
+    #[arg(long, requires = "key")]
+    signed_only: bool,
     /// --sim: start depth (m) [default: 3].
     #[arg(long, value_name = "M", requires = "sim")]
     depth: Option<f64>,
@@ -134,6 +144,14 @@ pub struct FlyArgs {
 pub fn run(a: FlyArgs) -> Result<ExitCode, Failure> {
     // Every input is checked before the socket is bound or a log is created.
     let (vehicle, vehicle_origin) = load_vehicle(a.vehicle.as_deref())?;
+    if a.hardware.is_some() {
+        // (clap's `requires = "sim"` does not see a flag that is absent as false.)
+        for (given, name) in [(a.depth.is_some(), "--depth"), (a.seed.is_some(), "--seed")] {
+            if given {
+                return Err(anyhow!("{name} is for --sim only, not --hardware")).bad_input();
+            }
+        }
+    }
     let duration = match a.duration {
         None => None,
         Some(s) if s.is_finite() && s > 0.0 => Some(Duration::from_secs_f64(s)),
@@ -181,8 +199,15 @@ pub fn run(a: FlyArgs) -> Result<ExitCode, Failure> {
             &mut sepiida_drivers::linux::Delay,
         )?;
         print!("{}", pf.text);
-        if let Some(refusal) = pf.refusal() {
-            return Err(refusal).bad_input();
+        // Refusing to run is not safe: the process may be a restart at depth (the pressure
+        // check then fails by design), and nothing else would bring the vehicle up.
+        let recovery = pf.refusal();
+        if let Some(why) = &recovery {
+            eprintln!(
+                "warning: self-test refused arming ({why}): starting in recovery mode \
+                 (bladder full, mass aft, until surfaced; missions refused)"
+            );
+            extra.insert("start".into(), "recovery".into());
         }
         let net = net::Net::bind(a.listen).run_failed()?;
         announce_listening(net.local)?;
@@ -190,7 +215,10 @@ pub fn run(a: FlyArgs) -> Result<ExitCode, Failure> {
         extra.insert("device_file".into(), device_file.display().to_string());
         let log_path = dir.log_path(dir.next_log_number().run_failed()?);
         let meta = flight_log::meta(&vehicle.name, extra);
-        let fsw = FlightSoftware::new(vehicle.clone(), params.clone());
+        let mut fsw = FlightSoftware::new(vehicle.clone(), params.clone());
+        if let Some(why) = recovery {
+            fsw.start_recovery(why);
+        }
         let plant = HardwarePlant::new(fsw, pf.hardware, &log_path, &meta).run_failed()?;
         let what = format!(
             "hardware ({}, vehicle {})",
@@ -234,6 +262,20 @@ fn load_params(file: Option<&Path>, dir: &DataDir) -> Result<(Registry, String),
     }
 }
 
+/// The warning for a link that anyone on a network can command: a listening address
+/// beyond loopback (0.0.0.0 is every interface) and no key. None when the address is
+/// loopback or a key is set (issue 14, item 9).
+pub fn exposure_warning(listen: SocketAddr, signed: bool) -> Option<String> {
+    if signed || listen.ip().is_loopback() {
+        return None;
+    }
+    Some(format!(
+        "warning: listening on {listen}, beyond loopback, without --key: anyone who can reach \
+         this address can arm the vehicle, start a mission and change its parameters; give \
+         `sepiida fly` and `sepiida gcs` the same --key (docs/deployment.md, \"Link and key\")"
+    ))
+}
+
 /// The one line a supervisor or test waits for, flushed at once (stdout is a pipe there).
 fn announce_listening(addr: SocketAddr) -> Result<(), Failure> {
     let mut out = std::io::stdout().lock();
@@ -260,17 +302,21 @@ fn open_linux(
     })
 }
 
-/// The signature clock at start: past every timestamp the last flight may have used (the
-/// persisted one plus the link's resume step), and at the system time if that is later, so
-/// a ground station whose clock agrees accepts our frames from the first one.
+/// The signature clock at start: past every timestamp the last flight may have used or
+/// accepted (the persisted one plus the link's resume step, which is also the floor below
+/// which nothing is accepted: no frame from before a restart), and at the system time if
+/// that is later, so a ground station whose clock agrees accepts our frames from the first
+/// one. See `sepiida_link::signing` for the rules.
 fn signature_clock(persisted: Option<u64>) -> SignatureClock {
-    let resumed = persisted.map_or(0, |p| p.saturating_add(PERSIST_INTERVAL_S * 100_000));
     let system = SystemTime::now()
         .duration_since(UNIX_EPOCH)
         .map(|d| d.as_secs_f64())
         .unwrap_or(0.0);
     let system_ticks = ((system - EPOCH_2015_UNIX_S as f64).max(0.0) * TICKS_PER_S) as u64;
-    SignatureClock::starting_at(resumed.max(system_ticks))
+    match persisted {
+        Some(p) => SignatureClock::resume_with_system_time(p, system_ticks),
+        None => SignatureClock::starting_at(system_ticks),
+    }
 }
 
 /// Fly `plant` until the duration ends or a signal asks, then finish and summarise.
@@ -283,16 +329,35 @@ fn fly<P: FlightTarget>(
     what: &str,
     duration: Option<Duration>,
 ) -> Result<ExitCode, Failure> {
+    // Said once the program is up (the journal shows it after the self-test).
+    match &a.key {
+        Some(path) if a.signed_only => eprintln!(
+            "signing on (key {}): signed frames only are answered",
+            path.display()
+        ),
+        Some(path) => eprintln!(
+            "signing on (key {}): commands, parameter sets and uploads must be signed",
+            path.display()
+        ),
+        None => eprintln!("signing off: every frame is accepted unsigned"),
+    }
+    if let Some(w) = exposure_warning(net.local, signing.is_some()) {
+        eprintln!("{w}");
+    }
     let signing = signing.map(|(key, persisted)| SigningSetup {
         key,
         link_id: 0,
         clock: signature_clock(persisted),
     });
-    let mut link = VehicleLink::new(VehicleConfig {
+    let mut link = VehicleLink::with_peers(VehicleConfig {
         signing,
+        allow_unsigned_reads: !a.signed_only,
         ..VehicleConfig::default()
     });
-    if let Some(ts) = link.signature_timestamp() {
+    // The configured ground station's frames have a budget lane of their own: a flood from
+    // other ports cannot crowd out the operator's commands (issue 14, item 3).
+    link.prefer(a.gcs);
+    if let Some(ts) = link.timestamp_to_persist() {
         // Saved before the first frame is signed: a crash in the first interval must not
         // let the next start reuse this flight's timestamps.
         params_file::save_atomically(&dir.signing_timestamp(), &format!("{ts}\n")).run_failed()?;
@@ -302,7 +367,7 @@ fn fly<P: FlightTarget>(
     let storage = Storage::start(dir).run_failed()?;
     signal::install();
 
-    let loop_hz = plant.flight_software().params().values().loop_hz;
+    let loop_hz_start = plant.flight_software().params().values().loop_hz;
     let report = control::run(
         &mut plant,
         control::Wiring {
@@ -310,6 +375,7 @@ fn fly<P: FlightTarget>(
             files: &mut files,
             net: &mut net,
             peers: net::Peers::new(a.gcs),
+            unsigned_peers: !a.signed_only,
             storage: &storage,
             duration,
         },
@@ -325,7 +391,7 @@ fn fly<P: FlightTarget>(
     let text = summary::text(&summary::Inputs {
         plant: what,
         listen: net.local,
-        loop_hz,
+        loop_hz_start,
         report: &report,
         link: link.stats(),
         receive: net.counters.snapshot(),
@@ -365,5 +431,31 @@ fn load_saved_mission(dir: &DataDir, fsw: &mut FlightSoftware) {
     }) {
         Ok(name) => eprintln!("mission {name} loaded from {}", path.display()),
         Err(e) => eprintln!("warning: {} not loaded: {e}", path.display()),
+    }
+}
+
+#[cfg(test)]
+mod exposure_tests {
+    use super::exposure_warning;
+
+    #[test]
+    fn an_unsigned_link_beyond_loopback_is_warned_about_and_nothing_else() {
+        let any = "0.0.0.0:14555".parse().unwrap();
+        let lan = "192.168.4.1:14555".parse().unwrap();
+        let v6 = "[::]:14555".parse().unwrap();
+        for addr in [any, lan, v6] {
+            let w = exposure_warning(addr, false).expect("a warning");
+            assert!(w.starts_with("warning: listening on "), "{w}");
+            assert!(w.contains("without --key"), "{w}");
+        }
+        for addr in ["127.0.0.1:14555", "127.0.0.1:0", "[::1]:14555"] {
+            assert_eq!(
+                exposure_warning(addr.parse().unwrap(), false),
+                None,
+                "{addr}"
+            );
+        }
+        assert_eq!(exposure_warning(any, true), None);
+        assert_eq!(exposure_warning(lan, true), None);
     }
 }

@@ -14,7 +14,9 @@
 mod failure;
 mod gcs;
 mod hull;
+mod ident;
 mod inputs;
+mod log_recover;
 mod output;
 mod scenarios;
 mod simulate;
@@ -96,6 +98,13 @@ enum Action {
     /// vehicle running `sepiida fly`, over MAVLink.
     #[command(after_help = gcs::EXIT_STATUS_HELP)]
     Gcs(gcs::GcsArgs),
+    /// Flight logs: `log recover FILE` turns a killed log into a finished one.
+    #[command(after_help = EXIT_STATUS_HELP)]
+    Log(log_recover::LogArgs),
+    /// Identification: fit model parameters to logged data (`ident glider`: a flight model
+    /// to Slocum or Seaglider dives), with standard errors, correlations and residual plots.
+    #[command(after_help = EXIT_STATUS_HELP)]
+    Ident(ident::IdentArgs),
 }
 
 fn main() -> ExitCode {
@@ -112,6 +121,8 @@ fn main() -> ExitCode {
         Action::Mission(a) => sitl::mission_cmd::run(a),
         Action::Fly(a) => sepiida_onboard::run(a),
         Action::Gcs(a) => gcs::run(a),
+        Action::Log(a) => log_recover::run(a),
+        Action::Ident(a) => ident::run(a),
     };
     failure::report_exit(result)
 }

@@ -54,6 +54,12 @@ pub struct SitlArgs {
     /// Vehicle file (TOML). Without it, the built-in paper vehicle (vehicles/sepiida.toml).
     #[arg(long, value_name = "FILE")]
     vehicle: Option<PathBuf>,
+    /// Fly a plant built from this vehicle file instead, while the flight software keeps the
+    /// --vehicle file: the vehicle is not what its file says (identification and robustness
+    /// tests). The PWM count links the two: a command leaves the flight software as a count
+    /// on the --vehicle calibration and moves the mass by the plant's.
+    #[arg(long, value_name = "FILE")]
+    plant: Option<PathBuf>,
     /// Parameter file (TOML, `NAME = value` lines; `sepiida params list` shows them all).
     /// Without it, every parameter has its default.
     #[arg(long, value_name = "FILE")]
@@ -89,7 +95,39 @@ pub fn run(a: SitlArgs) -> Result<ExitCode, Failure> {
     let (vehicle, vehicle_origin) = load_vehicle(a.vehicle.as_deref())?;
     let (params, params_origin) = setup::load_params(a.params.as_deref(), &a.param)?;
     let mission = setup::load_mission(&a.mission, &vehicle, &params)?;
+    let plant = match &a.plant {
+        Some(path) => Some(load_vehicle(Some(path))?),
+        None => None,
+    };
 
+    let mut cfg = SitlConfig::new(vehicle.clone(), mission.clone(), params.clone());
+    if let Some(plant) = &plant {
+        cfg.vehicle = plant.0.clone();
+        cfg.controller_vehicle = Some(vehicle.clone());
+    }
+    cfg.faults = a.inject.clone();
+    cfg.seed = a.seed;
+    let time_cap_s = cfg.max_duration_s;
+    // A fault after the time cap can never strike: refused. One after the mission's time
+    // limit may not (the mission usually ends first): said now, and in the summary after.
+    for f in &a.inject {
+        let text = summary::fault_text(f);
+        if f.at_s >= time_cap_s {
+            return Err(anyhow!(
+                "--inject {text}: {} s is past the run's time cap of {time_cap_s:.0} s \
+                 (MIS_OVERTIME × time_limit_s + 600 s), so it could never strike",
+                f.at_s
+            ))
+            .bad_input();
+        }
+        if f.at_s > mission.time_limit_s {
+            eprintln!(
+                "warning: --inject {text} strikes after the mission's time_limit_s of {} s; \
+                 if the mission ends first, the fault never strikes",
+                mission.time_limit_s
+            );
+        }
+    }
     // The mission name is validated to letters, digits, '-' and '_': a safe folder name.
     // Without --out each run gets a folder of its own, so a second run of the same mission
     // never meets the first one's log.
@@ -120,14 +158,10 @@ pub fn run(a: SitlArgs) -> Result<ExitCode, Failure> {
         .with_context(|| format!("cannot create the output folder {}", out_dir.display()))
         .run_failed()?;
 
-    let mut cfg = SitlConfig::new(vehicle.clone(), mission.clone(), params.clone());
-    cfg.faults = a.inject.clone();
-    cfg.seed = a.seed;
-    let time_cap_s = cfg.max_duration_s;
     let period_s = 1.0 / params.values().loop_hz;
 
     let faults: Vec<String> = a.inject.iter().map(summary::fault_text).collect();
-    let extra = BTreeMap::from([
+    let mut extra = BTreeMap::from([
         ("mission".to_string(), mission.name.clone()),
         ("mission_file".to_string(), a.mission.display().to_string()),
         ("vehicle_file".to_string(), vehicle_origin.to_string()),
@@ -139,6 +173,9 @@ pub fn run(a: SitlArgs) -> Result<ExitCode, Failure> {
             if a.realtime { "realtime" } else { "lockstep" }.to_string(),
         ),
     ]);
+    if let Some((_, origin)) = &plant {
+        extra.insert("plant_file".to_string(), origin.to_string());
+    }
     // The log is opened before the run, so that a run that is killed still leaves
     // everything up to its last second.
     let mut log =
@@ -153,7 +190,7 @@ pub fn run(a: SitlArgs) -> Result<ExitCode, Failure> {
     let mut rows: Vec<Row> = Vec::new();
     let mut log_error = None;
     let mut abort: Option<(f64, AbortReason)> = None;
-    let mut surfaced_at_s = None;
+    let mut surfaced = None;
     let mut warnings = Vec::new();
     let mut missed = 0;
     let mut sitl = Sitl::new(cfg);
@@ -169,7 +206,8 @@ pub fn run(a: SitlArgs) -> Result<ExitCode, Failure> {
         for e in &r.events {
             match e {
                 Event::Abort(reason) if abort.is_none() => abort = Some((r.t_s, reason.clone())),
-                Event::Surfaced => surfaced_at_s = Some(r.t_s),
+                // Without a valid depth the flight software presumes it (RECOV_ASC_MIN).
+                Event::Surfaced => surfaced = Some((r.t_s, !r.depth.validity.is_valid())),
                 Event::Warning(Warning::Depth { depth_m }) => {
                     warnings.push((r.t_s, format!("depth {depth_m:.2} m, past DEP_WARN")))
                 }
@@ -198,6 +236,13 @@ pub fn run(a: SitlArgs) -> Result<ExitCode, Failure> {
     let end = result
         .with_context(|| format!("mission {} failed in the simulation", mission.name))
         .run_failed()?;
+    let not_struck = sitl.faults_not_struck();
+    for f in &not_struck {
+        eprintln!(
+            "warning: --inject {} never struck: the run ended first",
+            summary::fault_text(f)
+        );
+    }
     if let Some(e) = log_error {
         return Err(e)
             .with_context(|| format!("cannot write the flight log {}", log_path.display()))
@@ -248,14 +293,18 @@ pub fn run(a: SitlArgs) -> Result<ExitCode, Failure> {
         mission: &mission,
         mission_origin: &mission_origin,
         vehicle: &vehicle.name,
-        vehicle_origin: &vehicle_origin.0,
+        vehicle_origin: &match &plant {
+            Some((_, origin)) => format!("{} (plant: {})", vehicle_origin.0, origin.0),
+            None => vehicle_origin.0.clone(),
+        },
         params_origin: &params_origin,
         faults: &a.inject,
+        faults_not_struck: &not_struck,
         seed: a.seed,
         end: &end,
         time_cap_s,
         abort: abort.as_ref().map(|(t, r)| (*t, r)),
-        surfaced_at_s,
+        surfaced,
         // Each cycle holds its commands for one period after its record's time.
         simulated_s: last.map_or(0.0, |r| r.t_s + period_s),
         cycles: rows.len() as u64,
