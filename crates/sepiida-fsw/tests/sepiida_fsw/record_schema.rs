@@ -118,3 +118,61 @@ fn every_number_in_the_cycle_record_names_its_unit() {
         missing.join("\n")
     );
 }
+
+/// The values a schema of a unit-variant enum allows: `enum`, or `oneOf` of `const`s (what
+/// schemars writes when the variants have doc comments).
+fn allowed_values(schema: &Value) -> Vec<Value> {
+    if let Some(e) = schema.get("enum").and_then(Value::as_array) {
+        return e.clone();
+    }
+    schema
+        .get("oneOf")
+        .and_then(Value::as_array)
+        .map(|alts| alts.iter().filter_map(|a| a.get("const").cloned()).collect())
+        .unwrap_or_default()
+}
+
+#[test]
+fn modes_devices_and_yo_ends_are_closed_sets_in_the_schema() {
+    use sepiida_fsw::hal::Device;
+    use sepiida_fsw::ModeKind;
+    let schema = SchemaGenerator::default().into_root_schema_for::<CycleRecord>();
+    let root = schema.as_value();
+    let defs = &root["$defs"];
+    // Each written value is one the schema allows, and the schema allows nothing else.
+    let check = |def: &str, written: Vec<Value>| {
+        let allowed = allowed_values(&defs[def]);
+        assert_eq!(allowed, written, "{def}: {}", defs[def]);
+    };
+    check(
+        "ModeKind",
+        ModeKind::ALL
+            .iter()
+            .map(|k| serde_json::to_value(k).unwrap())
+            .collect(),
+    );
+    let mut devices: Vec<Value> = Device::ALL
+        .iter()
+        .map(|d| serde_json::to_value(d).unwrap())
+        .collect();
+    // The schema lists them in declaration order; ALL is the self-test's order.
+    let mut allowed = allowed_values(&defs["Device"]);
+    devices.sort_by_key(Value::to_string);
+    allowed.sort_by_key(Value::to_string);
+    assert_eq!(allowed, devices, "{}", defs["Device"]);
+    check("TurnAt", vec!["bottom".into(), "top".into()]);
+    // The record's mode and the abort reasons' sensor and actuator name those sets.
+    assert_eq!(root["properties"]["mode"]["$ref"], "#/$defs/ModeKind");
+    let reasons = defs["AbortReason"].to_string();
+    assert!(
+        reasons.matches("#/$defs/Device").count() >= 2,
+        "sensor and actuator are devices: {reasons}"
+    );
+    // The written names are the ones text and STATUSTEXT use.
+    for k in ModeKind::ALL {
+        assert_eq!(serde_json::to_value(k).unwrap(), k.name());
+    }
+    for d in Device::ALL {
+        assert_eq!(serde_json::to_value(d).unwrap(), d.name());
+    }
+}
