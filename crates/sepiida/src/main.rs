@@ -21,6 +21,7 @@ mod output;
 mod scenarios;
 mod simulate;
 mod sitl;
+mod sweep;
 mod trim;
 
 use std::process::ExitCode;
@@ -105,6 +106,14 @@ enum Action {
     /// to Slocum or Seaglider dives), with standard errors, correlations and residual plots.
     #[command(after_help = EXIT_STATUS_HELP)]
     Ident(ident::IdentArgs),
+    /// Many runs: Monte Carlo and design sweeps of a scenario or a mission, on every core.
+    ///
+    /// Writes into the output folder: results.parquet (one row per member: its index, seed,
+    /// parameter values, how it ended, its metrics, or its error), summary.md (printed too)
+    /// and plots/ (a histogram per metric, a scatter per parameter and metric). With
+    /// --shard i/N only results-shard-i-of-N.parquet; `sepiida sweep merge` joins them.
+    #[command(after_help = EXIT_STATUS_HELP)]
+    Sweep(sweep::SweepArgs),
 }
 
 fn main() -> ExitCode {
@@ -123,6 +132,7 @@ fn main() -> ExitCode {
         Action::Gcs(a) => gcs::run(a),
         Action::Log(a) => log_recover::run(a),
         Action::Ident(a) => ident::run(a),
+        Action::Sweep(a) => sweep::run(a),
     };
     failure::report_exit(result)
 }

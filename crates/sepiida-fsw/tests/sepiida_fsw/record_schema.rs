@@ -128,14 +128,18 @@ fn allowed_values(schema: &Value) -> Vec<Value> {
     schema
         .get("oneOf")
         .and_then(Value::as_array)
-        .map(|alts| alts.iter().filter_map(|a| a.get("const").cloned()).collect())
+        .map(|alts| {
+            alts.iter()
+                .filter_map(|a| a.get("const").cloned())
+                .collect()
+        })
         .unwrap_or_default()
 }
 
 #[test]
 fn modes_devices_and_yo_ends_are_closed_sets_in_the_schema() {
-    use sepiida_fsw::hal::Device;
     use sepiida_fsw::ModeKind;
+    use sepiida_fsw::hal::Device;
     let schema = SchemaGenerator::default().into_root_schema_for::<CycleRecord>();
     let root = schema.as_value();
     let defs = &root["$defs"];
