@@ -38,7 +38,10 @@ fn missions() -> Vec<(String, String)> {
 /// When the fault strikes: 30 s in, except in `mass-steps`, whose own abrupt steps end it at
 /// 15 s (PITCH_ENVELOPE, docs/model.md §8), so its faults strike at 2 s.
 fn strike_s(mission: &str) -> f64 {
-    if mission == "mass-steps.toml" {
+    // mass-steps is short; ident-vehicle's staircase tips the vehicle past the default
+    // PIT_LIMIT within its first minute (the sitl test checks that abort), so the fault
+    // must strike before.
+    if mission == "mass-steps.toml" || mission == "ident-vehicle.toml" {
         2.0
     } else {
         30.0
