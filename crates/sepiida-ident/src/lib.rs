@@ -3,7 +3,7 @@
 //! No I/O: models take numbers, fits return numbers. The `sepiida ident` command reads the
 //! files, prints the tables and writes the plots.
 //!
-//! - [`fit`]: bounded, weighted Levenberg–Marquardt over any [`ResidualModel`], and the
+//! - [`mod@fit`]: bounded, weighted Levenberg–Marquardt over any [`ResidualModel`], and the
 //!   uncertainty report at the optimum: standard errors σ²(JᵀJ)⁻¹, the correlation matrix,
 //!   the condition number of the scaled JᵀJ and a plain-words [`Verdict`].
 //! - [`param`]: parameters (free or fixed, bounds, typical size) and the bound transforms.

@@ -16,7 +16,7 @@
 //! Every `u` gives an `x` inside the bounds, so the model is never evaluated outside them,
 //! and a bound is reached at a finite `u` (where dx/du = 0), so an optimum on a bound is
 //! found exactly. The standard errors are not computed through the transform: they come from
-//! the Jacobian with respect to `x` itself at the optimum (see [`crate::fit`]).
+//! the Jacobian with respect to `x` itself at the optimum (see [`mod@crate::fit`]).
 
 use crate::error::FitError;
 

@@ -4,7 +4,7 @@
 //! flown by the flight software (SITL), the keys to vary (any number in the vehicle,
 //! scenario or mission file by its path, or a flight-software parameter), how (grid,
 //! uniform / normal / log-normal Monte Carlo, Latin hypercube), a seed and the metrics to
-//! keep. [`plan`] gives each member its values and seed from (seed, member index) alone;
+//! keep. [`plan()`] gives each member its values and seed from (seed, member index) alone;
 //! [`run`] runs the members on a thread pool, in row groups of [`output::ROW_GROUP`], and
 //! streams them to Parquet in member order, so the file is the same bytes whatever the
 //! thread count, and shards merged with [`output::merge`] are the same bytes as one run.

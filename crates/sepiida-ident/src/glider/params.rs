@@ -1,6 +1,6 @@
 //! The parameters of the glider flight models, their names, units, defaults and bounds.
 //!
-//! Two families of lift/drag laws are built in (see [`super::hydro`]): the Slocum form of
+//! Two families of lift/drag laws are built in (the private `hydro` module): the Slocum form of
 //! Merckelbach's `gliderflight` (Cd0, Cd1, ah, aw on a reference area S) and the Seaglider
 //! form of the basestation (hd_a, hd_b, hd_c on the hull length squared, α in degrees). The
 //! buoyancy parameters are common to both.

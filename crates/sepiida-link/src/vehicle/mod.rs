@@ -2,10 +2,10 @@
 //! replies, cycle records into telemetry, and runs the bounded streams (parameter lists,
 //! log and file downloads) at a bounded rate.
 //!
-//! The seams: [`telemetry`] (streams and event texts), [`commands`] (COMMAND_LONG/INT,
-//! SET_MODE), [`params`] (the parameter protocol), [`files`] (MAVLink FTP and mission
-//! upload), [`logs`] (the LOG_* protocol), [`missions`] (the mission-item protocol, answered
-//! and pointed at FTP), [`streams`] (the jobs that send more than one reply).
+//! The seams: `telemetry` (streams and event texts), `commands` (COMMAND_LONG/INT,
+//! SET_MODE), `params` (the parameter protocol), `files` (MAVLink FTP and mission
+//! upload), `logs` (the LOG_* protocol), `missions` (the mission-item protocol, answered
+//! and pointed at FTP), `streams` (the jobs that send more than one reply).
 
 mod commands;
 mod files;
