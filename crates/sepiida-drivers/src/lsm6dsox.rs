@@ -1,7 +1,7 @@
 //! LSM6DSOX 6-axis IMU (ST), register-level over I2C.
 //!
 //! Why this part rather than the BNO055 the paper era used: the Pi's I2C controller corrupts
-//! transfers with devices that stretch the clock, and the BNO055 does (docs/research §2.2);
+//! transfers with devices that stretch the clock, and the BNO055 does (docs/deployment.md, "I2C clock stretching");
 //! the LSM6DSOX never stretches, so it runs on the hardware I2C bus at 400 kHz. It has no
 //! on-chip fusion, which we do not need: the flight software's own pitch estimator takes
 //! accelerometer x/z and gyro y. It is on common breakout boards (Adafruit 4438, SparkFun)
@@ -11,7 +11,7 @@
 use crate::bus::BusError;
 use embedded_hal::delay::DelayNs;
 use embedded_hal::i2c::I2c;
-use sepiida_fsw::hal::{DeviceError, Imu, ImuSample};
+use sepiida_fsw::hal::{Device, DeviceError, Imu, ImuSample};
 use thiserror::Error;
 
 /// WHO_AM_I of the LSM6DSOX.
@@ -388,11 +388,11 @@ impl<I2C: I2c> Imu for Lsm6dsox<I2C> {
     fn read(&mut self) -> Result<ImuSample, DeviceError> {
         let r = self.read_body().map_err(|e| match e {
             ImuError::Bus { .. } => DeviceError::NoAnswer {
-                device: "imu",
+                device: Device::Imu,
                 detail: e.to_string(),
             },
             _ => DeviceError::BadData {
-                device: "imu",
+                device: Device::Imu,
                 detail: e.to_string(),
             },
         })?;

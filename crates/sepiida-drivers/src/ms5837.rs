@@ -2,7 +2,7 @@
 //!
 //! Our own driver: the published `ms5837` crate reads the ADC without waiting for the
 //! conversion, drops the datasheet's 2^21 and 2^13 divisors and knows only the 30BA
-//! (docs/research/rust-ecosystem.md §2.2).
+//! (docs/decisions.md, "What the crate survey found").
 //!
 //! ## Not blocking the 50 Hz loop
 //! A conversion at OSR 8192 takes up to 18.08 ms and a sample needs two (D1 pressure, D2
@@ -22,7 +22,7 @@
 use crate::bus::BusError;
 use embedded_hal::delay::DelayNs;
 use embedded_hal::i2c::I2c;
-use sepiida_fsw::hal::{Clock, DeviceError, PressureSample, PressureSensor};
+use sepiida_fsw::hal::{Clock, Device, DeviceError, PressureSample, PressureSensor};
 use thiserror::Error;
 
 /// The MS5837's only I2C address.
@@ -36,12 +36,15 @@ const CMD_CONVERT_D2: u8 = 0x50;
 /// The datasheet's reset time is 2.8 ms; 10 ms leaves margin and happens once at start-up.
 const RESET_WAIT_MS: u32 = 10;
 
-/// Which MS5837: they share the protocol but not the compensation constants.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// Which MS5837: they share the protocol but not the compensation constants. Written
+/// `"30BA"` or `"02BA"` in the device file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
 pub enum Model {
     /// MS5837-30BA, 0–30 bar (Bar30): P in units of 0.1 mbar.
+    #[serde(rename = "30BA")]
     Ba30,
     /// MS5837-02BA, 0.3–1.2 bar (Bar02): P in units of 0.01 mbar.
+    #[serde(rename = "02BA")]
     Ba02,
 }
 
@@ -575,7 +578,7 @@ impl<I2C: I2c, C: Clock> DepthSensor<I2C, C> {
 impl<I2C: I2c, C: Clock> PressureSensor for DepthSensor<I2C, C> {
     fn read(&mut self) -> Result<PressureSample, DeviceError> {
         let now = self.clock.now_s();
-        let name = "pressure";
+        let name = Device::Pressure;
         self.sensor.poll(now).map_err(|e| match e {
             Ms5837Error::Bus { .. } => DeviceError::NoAnswer {
                 device: name,

@@ -7,6 +7,7 @@
 use crate::control::{ControllerKind, PitchReference};
 use crate::estimate::DepthEstimate;
 use crate::params::Params;
+use sepiida_model::validate::{Invalid, positive, within as in_range};
 use sepiida_model::{MovableMassSpec, SteadyGlide, Vehicle};
 use serde::Deserialize;
 use thiserror::Error;
@@ -14,19 +15,46 @@ use thiserror::Error;
 /// Why a mission was refused.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum MissionError {
-    /// TOML syntax, a missing, unknown or mistyped key.
-    #[error("{0}")]
-    Parse(String),
-    /// A value out of range or inconsistent with the vehicle or the parameters.
-    #[error("`{key}` = {value} is not allowed: {allowed}")]
-    Invalid {
-        /// Dotted key, e.g. `step[2].bottom_m`.
-        key: String,
-        /// The value as written.
-        value: String,
-        /// What is allowed.
-        allowed: String,
+    /// TOML syntax, a missing, unknown or mistyped key outside the steps.
+    #[error(transparent)]
+    Parse(toml::de::Error),
+    /// A step's table did not parse: the step, its line, its kind and the parser's message
+    /// on one line, the key named without the kind's prefix.
+    #[error("step[{index}]{}, kind `{kind}`: {}", at_line(*.line), step_message(.parse, .kind))]
+    Step {
+        /// Index in the mission.
+        index: usize,
+        /// Line of its `[[step]]` header, when the steps are tables.
+        line: Option<usize>,
+        /// The step kind as written.
+        kind: String,
+        /// The parser's error (shown in this message, so not also a `source`).
+        parse: Box<toml::de::Error>,
     },
+    /// A step without a kind, or whose kind is not a string.
+    #[error("step[{index}]{}: {problem}", at_line(*.line))]
+    StepKind {
+        /// Index in the mission.
+        index: usize,
+        /// Line of its `[[step]]` header.
+        line: Option<usize>,
+        /// What is wrong.
+        problem: String,
+    },
+    /// A value out of range or inconsistent with the vehicle or the parameters.
+    #[error(transparent)]
+    Invalid(#[from] Invalid),
+}
+
+fn at_line(line: Option<usize>) -> String {
+    line.map_or(String::new(), |l| format!(" (line {l})"))
+}
+
+/// "invalid type: …\nin `yo.cycles`": on one line, the key without the kind.
+fn step_message(e: &toml::de::Error, kind: &str) -> String {
+    let message = e.to_string();
+    let message = message.trim_end().replace('\n', " ");
+    message.replace(&format!("`{kind}."), "`")
 }
 
 fn invalid(
@@ -34,41 +62,20 @@ fn invalid(
     value: impl std::fmt::Display,
     allowed: impl Into<String>,
 ) -> MissionError {
-    MissionError::Invalid {
-        key: key.into(),
-        value: value.to_string(),
-        allowed: allowed.into(),
-    }
-}
-
-fn in_range(key: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<f64, MissionError> {
-    if v.is_finite() && v >= lo && v <= hi {
-        Ok(v)
-    } else {
-        Err(invalid(
-            key,
-            v,
-            format!("[{lo}, {hi}] {unit}").trim_end().to_string(),
-        ))
-    }
-}
-
-fn positive(key: &str, v: f64, hi: f64, unit: &str) -> Result<f64, MissionError> {
-    if v.is_finite() && v > 0.0 && v <= hi {
-        Ok(v)
-    } else {
-        Err(invalid(key, v, format!("(0, {hi}] {unit}")))
-    }
+    MissionError::Invalid(Invalid::new(key, value, allowed))
 }
 
 // ---------------------------------------------------------------------------------------
 // The file as written.
 
+/// The file with each step still a plain table. The steps are read one by one
+/// ([`read_step`]) so that a mistyped value inside one is named by its key: through an
+/// internally tagged enum serde loses the key, and the parser can only point at `[[step]]`.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct MissionFile {
     mission: MetaSection,
-    step: Vec<StepFile>,
+    step: Vec<toml::Table>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -81,8 +88,10 @@ struct MetaSection {
     tare_at_start: bool,
 }
 
+/// One step as written, keyed by its `kind` (externally tagged: [`read_step`] moves the
+/// `kind` value out to be the key, which keeps the field names in serde's errors).
 #[derive(Debug, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
 enum StepFile {
     PwmStaircase {
         from_pwm: f64,
@@ -268,6 +277,48 @@ impl Mission {
 const CM: f64 = 0.01;
 const CM3: f64 = 1e-6;
 
+/// Step `i` of the file, typed; errors name the step, its line, its kind and the key.
+fn read_step(i: usize, mut table: toml::Table, text: &str) -> Result<StepFile, MissionError> {
+    let line = step_line(text, i);
+    let kind = match table.remove("kind") {
+        Some(toml::Value::String(kind)) => kind,
+        Some(other) => {
+            return Err(MissionError::StepKind {
+                index: i,
+                line,
+                problem: format!("`kind` = {other} is not a step kind (a string, e.g. \"yo\")"),
+            });
+        }
+        None => {
+            return Err(MissionError::StepKind {
+                index: i,
+                line,
+                problem: "missing field `kind`".into(),
+            });
+        }
+    };
+    let tagged: toml::Table = [(kind.clone(), toml::Value::Table(table))]
+        .into_iter()
+        .collect();
+    tagged
+        .try_into::<StepFile>()
+        .map_err(|parse| MissionError::Step {
+            index: i,
+            line,
+            kind,
+            parse: Box::new(parse),
+        })
+}
+
+/// The line (from 1) of the `i`-th `[[step]]` header, when the steps are written as tables.
+fn step_line(text: &str, i: usize) -> Option<usize> {
+    text.lines()
+        .enumerate()
+        .filter(|(_, l)| l.trim() == "[[step]]")
+        .nth(i)
+        .map(|(n, _)| n + 1)
+}
+
 impl Mission {
     /// Parse and validate a mission's text against the vehicle and the parameters in force.
     pub fn from_toml_str(
@@ -275,8 +326,7 @@ impl Mission {
         vehicle: &Vehicle,
         params: &Params,
     ) -> Result<Self, MissionError> {
-        let file: MissionFile =
-            toml::from_str(text).map_err(|e| MissionError::Parse(e.to_string()))?;
+        let file: MissionFile = toml::from_str(text).map_err(MissionError::Parse)?;
         let m = &file.mission;
         if m.name.is_empty()
             || !m
@@ -296,9 +346,9 @@ impl Mission {
         }
         let steps = file
             .step
-            .iter()
+            .into_iter()
             .enumerate()
-            .map(|(i, s)| validate_step(i, s, vehicle, params))
+            .map(|(i, table)| validate_step(i, &read_step(i, table, text)?, vehicle, params))
             .collect::<Result<Vec<_>, _>>()?;
         let (time_limit_s, tare_at_start) = (m.time_limit_s, m.tare_at_start);
         Ok(Mission {
@@ -632,13 +682,34 @@ pub enum MissionEvent {
     },
     /// A yo turned at a depth (the inflection).
     Turn {
-        /// "bottom" or "top".
-        at: &'static str,
+        /// Which end of the yo.
+        at: TurnAt,
         /// Depth when the turn was commanded (m).
         depth_m: f64,
     },
     /// The last step finished.
     Complete,
+}
+
+/// The two ends of a yo. Written `"bottom"` and `"top"` in logs and text.
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, schemars::JsonSchema,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum TurnAt {
+    /// The deep end: the dive turns into a climb.
+    Bottom,
+    /// The shallow end: the climb turns into a dive.
+    Top,
+}
+
+impl std::fmt::Display for TurnAt {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(match self {
+            TurnAt::Bottom => "bottom",
+            TurnAt::Top => "top",
+        })
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -841,7 +912,7 @@ impl MissionEngine {
                 match self.phase {
                     YoPhase::Down if z >= bottom_m - lead => {
                         events.push(MissionEvent::Turn {
-                            at: "bottom",
+                            at: TurnAt::Bottom,
                             depth_m: z,
                         });
                         self.phase = YoPhase::Up;
@@ -849,7 +920,7 @@ impl MissionEngine {
                     }
                     YoPhase::Up if z <= top_m + lead => {
                         events.push(MissionEvent::Turn {
-                            at: "top",
+                            at: TurnAt::Top,
                             depth_m: z,
                         });
                         self.half_cycles_done += 1;

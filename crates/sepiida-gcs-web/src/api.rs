@@ -16,6 +16,7 @@ use axum::middleware::Next;
 use axum::response::{IntoResponse, Response};
 use sepiida_fsw::params::{ParamKind, Registry};
 use sepiida_link::ftp::{FtpError, LOG_DIR, MAX_DATA, MAX_UPLOAD, MISSION_PATH};
+use sepiida_link::mavlink::dialects::common::MavResult;
 use sepiida_link::{
     Command, FtpDownload, FtpList, FtpUpload, GcsError, ParamEntry, ParamList, ParamSet, StatusText,
 };
@@ -227,21 +228,22 @@ fn link_error(e: &GcsError) -> StatusCode {
 }
 
 /// The vehicle's reason, with the error texts that came with it when the reason does not
-/// already say them, and a hint about the key when a refusal says nothing and we do not sign.
-fn with_texts(reason: &str, texts: &[StatusText], signing: bool) -> String {
+/// already say them, and a hint about the key when the refusal said nothing (`unexplained`:
+/// a DENIED ACK or a kept parameter without a reason, and no error text) and we do not sign.
+fn with_texts(reason: &str, unexplained: bool, texts: &[StatusText], signing: bool) -> String {
     let extra: Vec<&str> = texts
         .iter()
         .filter(|t| is_error(t) && !reason.contains(&t.text))
         .map(|t| t.text.as_str())
         .collect();
     let mut why = reason.to_string();
-    if !extra.is_empty() {
-        why = format!("{why} ({})", extra.join("; "));
-    }
-    if !signing && !why.contains("signing") && (why.contains("kept") || why.contains("DENIED")) {
+    if !signing && unexplained && extra.is_empty() {
         why.push_str(
             " (if the vehicle was started with --key, start sepiida gcs serve with the same --key)",
         );
+    }
+    if !extra.is_empty() {
+        why = format!("{why} ({})", extra.join("; "));
     }
     why
 }
@@ -414,7 +416,7 @@ pub async fn set_param(
         }) => Answer(
             StatusCode::UNPROCESSABLE_ENTITY,
             json!({"ok": false, "name": req.name, "kept": current,
-                "reason": with_texts(reason.as_deref().unwrap_or("refused without a reason"), &outcome.texts, signing)}),
+                "reason": with_texts(reason.as_deref().unwrap_or("refused without a reason"), reason.is_none(), &outcome.texts, signing)}),
         ),
         Err(e) => fail(link_error(&e), e.to_string()),
     }
@@ -500,17 +502,25 @@ pub async fn command(
         }
         Err(GcsError::Refused { what: w, reason }) => Answer(
             StatusCode::UNPROCESSABLE_ENTITY,
-            json!({"ok": false, "reason": with_texts(&format!("{w} refused: {reason}"), &outcome.texts, st.shared.signing)}),
+            json!({"ok": false, "reason": with_texts(&format!("{w} refused: {reason}"), false, &outcome.texts, st.shared.signing)}),
         ),
         // The vehicle's reason when it gave one, else the ACK's result.
         Err(GcsError::CommandRefused {
             what: w,
             result,
             reason,
-        }) => Answer(
-            StatusCode::UNPROCESSABLE_ENTITY,
-            json!({"ok": false, "reason": with_texts(&format!("{w} refused: {}", reason.unwrap_or_else(|| format!("{result:?}"))), &outcome.texts, st.shared.signing)}),
-        ),
+        }) => {
+            // A DENIED ACK that says nothing is most often a vehicle that wants signed commands.
+            let unexplained = result == MavResult::MAV_RESULT_DENIED && reason.is_none();
+            let why = format!(
+                "{w} refused: {}",
+                reason.unwrap_or_else(|| format!("{result:?}"))
+            );
+            Answer(
+                StatusCode::UNPROCESSABLE_ENTITY,
+                json!({"ok": false, "reason": with_texts(&why, unexplained, &outcome.texts, st.shared.signing)}),
+            )
+        }
         Err(e) => fail(link_error(&e), format!("{what}: {e}")),
     }
 }
@@ -686,10 +696,10 @@ pub async fn upload(
         Err(e) => {
             let reason = match &e {
                 GcsError::Refused { reason, .. } => {
-                    with_texts(reason, &outcome.texts, st.shared.signing)
+                    with_texts(reason, false, &outcome.texts, st.shared.signing)
                 }
                 GcsError::FtpRefused { .. } => {
-                    with_texts(&e.to_string(), &outcome.texts, st.shared.signing)
+                    with_texts(&e.to_string(), false, &outcome.texts, st.shared.signing)
                 }
                 e => e.to_string(),
             };

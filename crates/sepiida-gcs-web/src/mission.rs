@@ -89,18 +89,39 @@ pub fn summary(m: &Mission) -> Summary {
 }
 
 fn problem(text: &str, e: &MissionError) -> Problem {
+    let message = e.to_string();
     match e {
-        MissionError::Parse(message) => Problem {
-            message: message.clone(),
+        MissionError::Parse(p) => Problem {
+            line: p
+                .span()
+                .map(|s| line_at(text, s.start))
+                .or_else(|| parse_error_line(&message)),
             key: None,
-            line: parse_error_line(message),
+            message,
         },
-        MissionError::Invalid { key, .. } => Problem {
-            message: e.to_string(),
-            key: Some(key.clone()),
-            line: locate(text, key),
+        MissionError::Step { index, line, .. } | MissionError::StepKind { index, line, .. } => {
+            let key = format!("step[{index}]");
+            Problem {
+                line: line.or_else(|| locate(text, &key)),
+                key: Some(key),
+                message,
+            }
+        }
+        MissionError::Invalid(invalid) => Problem {
+            line: locate(text, &invalid.key),
+            key: Some(invalid.key.clone()),
+            message,
         },
     }
+}
+
+/// The line (from 1) of byte `offset` of `text`.
+fn line_at(text: &str, offset: usize) -> usize {
+    text.as_bytes()[..offset.min(text.len())]
+        .iter()
+        .filter(|&&b| b == b'\n')
+        .count()
+        + 1
 }
 
 /// The line of a TOML parse error (`TOML parse error at line 3, column 5`).

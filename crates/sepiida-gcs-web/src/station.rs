@@ -12,6 +12,8 @@ use std::net::SocketAddr;
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
+use sepiida_fsw::ModeKind;
+use sepiida_link::mapping;
 use sepiida_link::mavlink::dialects::common::{MavMessage, MavSeverity};
 use sepiida_link::signing::{EPOCH_2015_UNIX_S, TICKS_PER_S};
 use sepiida_link::{
@@ -234,7 +236,7 @@ impl TextItem {
         Self {
             severity: severity_name(t.severity),
             level: t.severity as u8,
-            abort: t.severity == MavSeverity::MAV_SEVERITY_EMERGENCY || t.text.starts_with("ABORT"),
+            abort: mapping::is_abort_text(t.severity, &t.text),
             error: is_error(t),
             text: t.text.clone(),
             vehicle_t_s,
@@ -269,8 +271,8 @@ pub struct LinkQuality {
 /// Everything the top bar of the page shows, sent twice a second.
 #[derive(Debug, Clone, Default, Serialize)]
 pub struct Snapshot {
-    /// Mode name (IDLE, MISSION, COMPLETE, ABORT, SURFACED), None before a heartbeat.
-    pub mode: Option<&'static str>,
+    /// Mode (written IDLE, MISSION, COMPLETE, ABORT, SURFACED), None before a heartbeat.
+    pub mode: Option<ModeKind>,
     /// Armed (driving its actuators).
     pub armed: bool,
     /// Link quality.
@@ -759,7 +761,7 @@ impl Task {
         let snap = {
             let mut s = self.shared.lock();
             s.snapshot = Snapshot {
-                mode: v.mode.map(GliderMode::name),
+                mode: v.mode.map(GliderMode::kind),
                 armed: v.armed,
                 link: LinkQuality {
                     ok: age.is_some_and(|a| a < LINK_LOST_S),

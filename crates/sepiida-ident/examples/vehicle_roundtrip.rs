@@ -40,7 +40,7 @@ fn fly(path: &str, believed: &Vehicle, truth: &Vehicle, seed: u64) -> (Experimen
     let mut true_pitch = Vec::new();
     let end = sitl
         .run(|r, t| {
-            if r.mode == "MISSION" {
+            if r.mode == sepiida_fsw::ModeKind::Mission {
                 recs.push(r.clone());
                 true_pitch.push(t.state[idx::THETA]);
             }

@@ -27,8 +27,8 @@
 
 use mavlink::dialects::common::*;
 use mavlink::types::CharArray;
-use sepiida_fsw::Mode;
 use sepiida_fsw::params::{ParamKind, ParamSpec};
+use sepiida_fsw::{Mode, ModeKind};
 
 /// The flight-software mode as MAVLink sees it (the `custom_mode` values).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -58,13 +58,7 @@ impl GliderMode {
 
     /// The flight software's mode as MAVLink spells it.
     pub fn of(mode: &Mode) -> Self {
-        match mode {
-            Mode::Idle => GliderMode::Idle,
-            Mode::Mission => GliderMode::Mission,
-            Mode::Complete => GliderMode::Complete,
-            Mode::Abort(_) => GliderMode::Abort,
-            Mode::Surfaced(_) => GliderMode::Surfaced,
-        }
+        mode.kind().into()
     }
 
     /// From HEARTBEAT or DO_SET_MODE `custom_mode`.
@@ -72,15 +66,20 @@ impl GliderMode {
         Self::ALL.into_iter().find(|m| m.custom_mode() == v)
     }
 
+    /// The flight software's mode.
+    pub fn kind(self) -> ModeKind {
+        match self {
+            GliderMode::Idle => ModeKind::Idle,
+            GliderMode::Mission => ModeKind::Mission,
+            GliderMode::Complete => ModeKind::Complete,
+            GliderMode::Abort => ModeKind::Abort,
+            GliderMode::Surfaced => ModeKind::Surfaced,
+        }
+    }
+
     /// The flight software's name of the mode.
     pub fn name(self) -> &'static str {
-        match self {
-            GliderMode::Idle => "IDLE",
-            GliderMode::Mission => "MISSION",
-            GliderMode::Complete => "COMPLETE",
-            GliderMode::Abort => "ABORT",
-            GliderMode::Surfaced => "SURFACED",
-        }
+        self.kind().name()
     }
 
     /// HEARTBEAT `custom_mode`.
@@ -111,6 +110,32 @@ impl GliderMode {
             GliderMode::Surfaced => MavState::MAV_STATE_CRITICAL,
         }
     }
+}
+
+impl From<ModeKind> for GliderMode {
+    fn from(k: ModeKind) -> Self {
+        match k {
+            ModeKind::Idle => GliderMode::Idle,
+            ModeKind::Mission => GliderMode::Mission,
+            ModeKind::Complete => GliderMode::Complete,
+            ModeKind::Abort => GliderMode::Abort,
+            ModeKind::Surfaced => GliderMode::Surfaced,
+        }
+    }
+}
+
+/// How an abort's STATUSTEXT begins (`ABORT <code>: <reason>`, sent at EMERGENCY severity),
+/// so that a ground station can tell one from the vehicle's other texts.
+pub const ABORT_TEXT_PREFIX: &str = "ABORT ";
+
+/// The STATUSTEXT of an abort.
+pub fn abort_text(reason: &sepiida_fsw::abort::AbortReason) -> String {
+    format!("{ABORT_TEXT_PREFIX}{}: {reason}", reason.code())
+}
+
+/// A STATUSTEXT that reports an abort: EMERGENCY severity, or an abort's text.
+pub fn is_abort_text(severity: MavSeverity, text: &str) -> bool {
+    severity == MavSeverity::MAV_SEVERITY_EMERGENCY || text.starts_with(ABORT_TEXT_PREFIX)
 }
 
 /// The vehicle's HEARTBEAT in `mode`.

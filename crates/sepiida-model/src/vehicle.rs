@@ -5,6 +5,7 @@
 //! dynamics. Every key is required: a vehicle whose file silently fell back to a default is a
 //! vehicle nobody described.
 
+use crate::validate::{End, Invalid, check};
 use serde::Deserialize;
 use thiserror::Error;
 
@@ -13,21 +14,14 @@ use thiserror::Error;
 pub enum VehicleError {
     /// The TOML did not parse, a key is missing, unknown (a typo) or of the wrong type. The
     /// message is the parser's, with the line and column of the offending text.
-    #[error("{0}")]
-    Parse(String),
+    #[error(transparent)]
+    Parse(toml::de::Error),
     /// A value parsed but lies outside what the physics allows.
-    #[error("`{key}` = {value} is out of range: allowed {allowed}")]
-    OutOfRange {
-        /// Dotted key, e.g. `environment.water_density_kg_m3`.
-        key: &'static str,
-        /// The value as written in the file.
-        value: f64,
-        /// The allowed range, with its unit.
-        allowed: String,
-    },
+    #[error(transparent)]
+    Invalid(#[from] Invalid),
 }
 
-/// A fixed point mass, e.g. trim lead giving bottom-heaviness (model spec §2, m_w at r_w).
+/// A fixed point mass, e.g. trim lead giving bottom-heaviness (docs/model.md §2, m_w at r_w).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PointMass {
     /// Mass (kg).
@@ -59,7 +53,7 @@ pub struct MovableMassSpec {
 }
 
 impl MovableMassSpec {
-    /// r_p1, the mass position forward of CB, for a stroke position r_m (model spec §5: the
+    /// r_p1, the mass position forward of CB, for a stroke position r_m (docs/model.md §4: the
     /// mid-stroke is level trim).
     #[inline]
     pub fn r_p1(&self, r_m: f64) -> f64 {
@@ -94,7 +88,7 @@ impl MovableMassSpec {
     }
 }
 
-/// The ballast bladder and its pump (model spec §5).
+/// The ballast bladder and its pump (docs/model.md §4).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BladderSpec {
     /// Largest bladder volume (m³); the smallest is 0.
@@ -124,7 +118,7 @@ pub struct HydroCoefficients {
     pub k_m0: f64,
     /// K_M (kg/rad).
     pub k_m: f64,
-    /// K_q (kg·s/rad), multiplies q·V² (model spec §4).
+    /// K_q (kg·s/rad), multiplies q·V² (docs/model.md §3).
     pub k_q: f64,
     /// K_Ω1 (N·m·s/rad), speed-independent linear pitch damping.
     pub k_omega1: f64,
@@ -200,18 +194,17 @@ pub struct Vehicle {
 impl Vehicle {
     /// Parse and validate a vehicle file's text.
     pub fn from_toml_str(text: &str) -> Result<Self, VehicleError> {
-        let file: VehicleFile =
-            toml::from_str(text).map_err(|e| VehicleError::Parse(e.to_string()))?;
+        let file: VehicleFile = toml::from_str(text).map_err(VehicleError::Parse)?;
         file.validate()
     }
 
-    /// m_h = m_total − m̄ − m_w: the mass centred at CB (model spec §2).
+    /// m_h = m_total − m̄ − m_w: the mass centred at CB (docs/model.md §2).
     pub fn hull_mass_kg(&self) -> f64 {
         self.mass_total_kg - self.movable.mass_kg - self.offset_mass.mass_kg
     }
 
     /// V_hull, the displaced volume without the bladder (m³), derived so that the vehicle is
-    /// neutral at the bladder's neutral volume (model spec §5).
+    /// neutral at the bladder's neutral volume (docs/model.md §4).
     pub fn hull_volume_m3(&self) -> f64 {
         self.mass_total_kg / self.water_density_kg_m3 - self.bladder.neutral_m3
     }
@@ -230,7 +223,7 @@ impl Vehicle {
     }
 
     /// Pitch at rest in still water for a stroke position and bladder volume: the angle where
-    /// the gravity and buoyancy torques about CB cancel (model spec §7: atan(−r_p1/r_p3) for
+    /// the gravity and buoyancy torques about CB cancel (docs/model.md §7: atan(−r_p1/r_p3) for
     /// the bare movable mass). `None` when the vehicle is not bottom-heavy, so that no stable
     /// rest exists.
     pub fn rest_pitch_rad(&self, r_m: f64, bladder_m3: f64) -> Option<f64> {
@@ -364,41 +357,6 @@ struct HydroSection {
 struct EnvironmentSection {
     water_density_kg_m3: f64,
     gravity_m_s2: f64,
-}
-
-/// How an end of a range is bounded.
-#[derive(Clone, Copy)]
-enum End {
-    Open(f64),
-    Closed(f64),
-}
-
-/// Check `lo <end> value <end> hi`; the message names the key, the value and the range.
-fn check(key: &'static str, value: f64, lo: End, hi: End, unit: &str) -> Result<(), VehicleError> {
-    let above = match lo {
-        End::Open(l) => value > l,
-        End::Closed(l) => value >= l,
-    };
-    let below = match hi {
-        End::Open(h) => value < h,
-        End::Closed(h) => value <= h,
-    };
-    if value.is_finite() && above && below {
-        return Ok(());
-    }
-    let (lb, l) = match lo {
-        End::Open(l) => ("(", l),
-        End::Closed(l) => ("[", l),
-    };
-    let (hb, h) = match hi {
-        End::Open(h) => (")", h),
-        End::Closed(h) => ("]", h),
-    };
-    Err(VehicleError::OutOfRange {
-        key,
-        value,
-        allowed: format!("{lb}{l}, {h}{hb} {unit}").trim_end().to_string(),
-    })
 }
 
 const CM: f64 = 0.01;

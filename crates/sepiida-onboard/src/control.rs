@@ -39,7 +39,7 @@ use sepiida_link::{GliderMode, VehicleLink};
 use super::data_dir::Storage;
 use super::files::ServedFiles;
 use super::net::{Datagram, MAX_QUEUE_AGE, Net, Peers};
-use super::plant::Plant;
+use super::plant::FlightTarget;
 use super::signal;
 
 /// Datagrams handled per cycle at most: 100 000 a second at 50 Hz, ten times the flood the
@@ -142,7 +142,7 @@ struct LinkSide<'a> {
 impl LinkSide<'_> {
     /// Decode and act on one datagram, send the replies to its sender, run the streams,
     /// and count the cost in `budget`.
-    fn handle<P: Plant>(&mut self, plant: &mut P, d: Datagram, budget: &mut Budget) {
+    fn handle<P: FlightTarget>(&mut self, plant: &mut P, d: Datagram, budget: &mut Budget) {
         let t0 = Instant::now();
         budget.datagrams += 1;
         if t0.saturating_duration_since(d.at) > MAX_QUEUE_AGE {
@@ -177,7 +177,7 @@ impl LinkSide<'_> {
     }
 
     /// Send what the link's streams have due, each frame to the peer that asked for it.
-    fn stream<P: Plant>(&mut self, plant: &mut P) {
+    fn stream<P: FlightTarget>(&mut self, plant: &mut P) {
         self.streamed.clear();
         let now_s = plant.now_s();
         self.link.poll(
@@ -206,7 +206,7 @@ impl LinkSide<'_> {
 pub const GUARD: Duration = Duration::from_micros(500);
 
 /// Run the loop until the duration is over, a signal asks for a stop, or the plant fails.
-pub fn run<P: Plant>(plant: &mut P, w: Wiring<'_>) -> LoopReport {
+pub fn run<P: FlightTarget>(plant: &mut P, w: Wiring<'_>) -> LoopReport {
     let Wiring {
         link,
         files,

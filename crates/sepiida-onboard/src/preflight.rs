@@ -144,6 +144,7 @@ mod tests {
     use embedded_hal_mock::eh1::i2c::{Mock as I2cMock, Transaction as T};
     use embedded_hal_mock::eh1::pwm::{Mock as Pwm, Transaction as P};
     use sepiida_drivers::Buses;
+    use sepiida_fsw::Device;
     use sepiida_model::PAPER_VEHICLE_TOML;
 
     const NACK: ErrorKind = ErrorKind::NoAcknowledge(NoAcknowledgeSource::Address);
@@ -225,7 +226,13 @@ mod tests {
 
         assert_eq!(
             pf.report.faulty_devices(),
-            ["pressure", "imu", "battery", "mass", "leak"]
+            [
+                Device::Pressure,
+                Device::Imu,
+                Device::Battery,
+                Device::Mass,
+                Device::Leak
+            ]
         );
         let t = &pf.text;
         assert!(t.contains("sepiida-pi2.toml"), "{t}");

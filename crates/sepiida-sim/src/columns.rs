@@ -1,7 +1,7 @@
 //! The standard columns of a run's time series, in the units a person reads (m, deg, cm,
 //! cm³): what `sepiida simulate` writes to `timeseries.csv`, and what sweep metrics name.
 //!
-//! Signs follow model spec §2: depth positive down, pitch nose up positive, glide-path angle
+//! Signs follow docs/model.md §1: depth positive down, pitch nose up positive, glide-path angle
 //! negative when descending, vertical speed positive up.
 
 use crate::run::Sample;

@@ -1,7 +1,8 @@
 //! The run loop: a scenario on a vehicle, sampled for output, with a summary.
 
 use crate::integrate::{
-    Crossing, Event, IntegrationError, Integrator, OdeSystem, Rk4, crossed, integrate, locate,
+    Crossing, IntegrationError, Integrator, OdeSystem, Rk4, StopCondition, crossed, integrate,
+    locate,
 };
 use crate::scenario::{IntegratorChoice, Scenario};
 use sepiida_model::{ModelOptions, Observation, Plant, STATE_LEN, State, Vehicle, idx};
@@ -38,7 +39,7 @@ impl<const N: usize> Integrator<N> for IntegratorChoice {
 
 /// Fires when the vehicle reaches the surface going up.
 pub struct Surfaced;
-impl Event<STATE_LEN> for Surfaced {
+impl StopCondition<STATE_LEN> for Surfaced {
     fn value(&self, _t: f64, y: &State) -> f64 {
         y[idx::Z]
     }
@@ -49,7 +50,7 @@ impl Event<STATE_LEN> for Surfaced {
 
 /// Fires when the vehicle reaches a depth going down.
 pub struct DepthReached(pub f64);
-impl Event<STATE_LEN> for DepthReached {
+impl StopCondition<STATE_LEN> for DepthReached {
     fn value(&self, _t: f64, y: &State) -> f64 {
         y[idx::Z] - self.0
     }
@@ -212,9 +213,9 @@ impl Simulation {
     }
 
     /// The stop events of the scenario, with the reason each one gives.
-    fn stop_events(&self) -> Vec<(StopReason, Box<dyn Event<STATE_LEN>>)> {
+    fn stop_events(&self) -> Vec<(StopReason, Box<dyn StopCondition<STATE_LEN>>)> {
         let sc = &self.scenario;
-        let mut stops: Vec<(StopReason, Box<dyn Event<STATE_LEN>>)> = Vec::new();
+        let mut stops: Vec<(StopReason, Box<dyn StopCondition<STATE_LEN>>)> = Vec::new();
         if sc.stop_at_surface {
             stops.push((StopReason::Surfaced, Box::new(Surfaced)));
         }
@@ -233,7 +234,8 @@ impl Simulation {
     ) -> Result<Summary, IntegrationError> {
         let sc = self.scenario.clone();
         let stops = self.stop_events();
-        let events: Vec<&dyn Event<STATE_LEN>> = stops.iter().map(|s| s.1.as_ref()).collect();
+        let events: Vec<&dyn StopCondition<STATE_LEN>> =
+            stops.iter().map(|s| s.1.as_ref()).collect();
         let rk = Rk4 { step_s };
 
         let mut t = 0.0;
@@ -326,7 +328,8 @@ impl Simulation {
         let sc = self.scenario.clone();
         let mut integrator = sc.integrator;
         let stops = self.stop_events();
-        let events: Vec<&dyn Event<STATE_LEN>> = stops.iter().map(|s| s.1.as_ref()).collect();
+        let events: Vec<&dyn StopCondition<STATE_LEN>> =
+            stops.iter().map(|s| s.1.as_ref()).collect();
 
         let mut t = 0.0;
         let mut y = self.initial_state();

@@ -32,7 +32,7 @@ use crate::inputs::load_vehicle;
 use analysis::Row;
 use flight_log::FlightLog;
 use sepiida_onboard::{flight_log, params_file};
-use setup::ParamSet;
+use setup::ParamOverride;
 
 /// Exit statuses of `sitl`, which adds one for a mission that did not complete.
 pub const EXIT_STATUS_HELP: &str = "\
@@ -67,7 +67,7 @@ pub struct SitlArgs {
     /// Set a parameter on top of the file, e.g. --param PIT_KP=0.4 (repeatable). A value out
     /// of its bounds is refused.
     #[arg(long = "param", value_name = "NAME=VALUE", value_parser = setup::parse_param_set)]
-    param: Vec<ParamSet>,
+    param: Vec<ParamOverride>,
     /// Inject a fault at a simulated time, e.g. --inject leak@60 (repeatable). Faults:
     /// leak, pressure-fail, imu-freeze, mass-stall, mass-runaway, link-loss, low-battery,
     /// flood, light.
@@ -265,7 +265,10 @@ pub fn run(a: SitlArgs) -> Result<ExitCode, Failure> {
             None => format!("SITL {} ({})", mission.name, vehicle.name),
         };
         for (stem, figure) in [
-            ("pitch", report::pitch(&title)),
+            (
+                "pitch",
+                report::pitch(&title, rows.iter().any(|r| r.reference_rad.is_some())),
+            ),
             ("depth", report::depth(&title)),
         ] {
             let png = out_dir.join(format!("{stem}.png"));

@@ -41,14 +41,9 @@ pub enum GliderError {
         /// What is wrong.
         why: String,
     },
-    /// A configuration value is out of range.
-    #[error("glider model setting `{field}`: {why}")]
-    Config {
-        /// The setting.
-        field: &'static str,
-        /// What is wrong.
-        why: String,
-    },
+    /// A configuration value is out of range (the key is the setting's field name).
+    #[error("glider model setting {0}")]
+    Config(#[from] sepiida_model::validate::Invalid),
     /// Nothing to fit.
     #[error("{0}")]
     NoData(String),

@@ -7,6 +7,10 @@ use super::params::{Family, ParamId};
 use super::series::{FlightSeries, central_derivative};
 use crate::error::ModelError;
 use crate::model::ResidualModel;
+use sepiida_model::validate::{
+    self,
+    End::{Closed, Open},
+};
 
 /// Standard atmosphere, Pa: the absolute pressure on free air at the surface.
 const ATMOSPHERE_PA: f64 = 101_325.0;
@@ -88,46 +92,47 @@ impl GliderConfig {
     }
 
     fn validate(&self) -> Result<(), GliderError> {
-        let checks: [(&str, f64, f64, f64); 8] = [
-            ("g_m_s2", self.g_m_s2, 1.0, 20.0),
-            ("rho0_kg_m3", self.rho0_kg_m3, 900.0, 1100.0),
-            ("temperature_ref_c", self.temperature_ref_c, -5.0, 45.0),
-            ("added_mass_axial", self.added_mass_axial, 0.0, 10.0),
-            ("added_mass_normal", self.added_mass_normal, 0.0, 10.0),
-            ("max_step_s", self.max_step_s, 1e-3, 60.0),
-            ("surface_pressure_pa", self.surface_pressure_pa, -1e5, 1e6),
+        let checks: [(&str, f64, f64, f64, &str); 8] = [
+            ("g_m_s2", self.g_m_s2, 1.0, 20.0, "m/s²"),
+            ("rho0_kg_m3", self.rho0_kg_m3, 900.0, 1100.0, "kg/m³"),
+            (
+                "temperature_ref_c",
+                self.temperature_ref_c,
+                -5.0,
+                45.0,
+                "°C",
+            ),
+            ("added_mass_axial", self.added_mass_axial, 0.0, 10.0, ""),
+            ("added_mass_normal", self.added_mass_normal, 0.0, 10.0, ""),
+            ("max_step_s", self.max_step_s, 1e-3, 60.0, "s"),
+            (
+                "surface_pressure_pa",
+                self.surface_pressure_pa,
+                -1e5,
+                1e6,
+                "Pa",
+            ),
             (
                 "surface_time_constant_s",
                 self.surface_time_constant_s,
                 0.1,
                 1e4,
+                "s",
             ),
         ];
-        for (field, v, lo, hi) in checks {
-            if !(v >= lo && v <= hi) {
-                return Err(GliderError::Config {
-                    field,
-                    why: format!("{v} is outside the allowed range [{lo}, {hi}]"),
-                });
-            }
+        for (field, v, lo, hi, unit) in checks {
+            validate::within(field, v, lo, hi, unit)?;
         }
         match self.family {
-            Family::Slocum { area_m2 } if !(area_m2 > 0.0 && area_m2 < 10.0) => {
-                Err(GliderError::Config {
-                    field: "area_m2",
-                    why: format!("{area_m2} is outside the allowed range (0, 10)"),
-                })
+            Family::Slocum { area_m2 } => {
+                validate::check("area_m2", area_m2, Open(0.0), Open(10.0), "m²")?;
             }
-            Family::Seaglider { length_m, hd_s }
-                if !(length_m > 0.0 && length_m < 20.0 && hd_s > -1.0 && hd_s <= 0.0) =>
-            {
-                Err(GliderError::Config {
-                    field: "length_m/hd_s",
-                    why: format!("length {length_m} m must be in (0, 20), hd_s {hd_s} in (−1, 0]"),
-                })
+            Family::Seaglider { length_m, hd_s } => {
+                validate::check("length_m", length_m, Open(0.0), Open(20.0), "m")?;
+                validate::check("hd_s", hd_s, Open(-1.0), Closed(0.0), "")?;
             }
-            _ => Ok(()),
         }
+        Ok(())
     }
 }
 

@@ -56,7 +56,7 @@ fn fly(mission: &str, believed: &Vehicle, truth: &Vehicle, seed: u64) -> Experim
     let mut recs: Vec<CycleRecord> = Vec::new();
     Sitl::new(cfg)
         .run(|r, _| {
-            if r.mode == "MISSION" {
+            if r.mode == sepiida_fsw::ModeKind::Mission {
                 recs.push(r.clone());
             }
         })

@@ -137,11 +137,7 @@ impl<P: Copy + PartialEq> VehicleLink<P> {
     fn event_text(&mut self, now_s: f64, e: &Event, rec: &CycleRecord, out: &mut Vec<MavMessage>) {
         use MavSeverity::*;
         match e {
-            Event::Abort(r) => self.text(
-                MAV_SEVERITY_EMERGENCY,
-                &format!("ABORT {}: {r}", r.code()),
-                out,
-            ),
+            Event::Abort(r) => self.text(MAV_SEVERITY_EMERGENCY, &mapping::abort_text(r), out),
             Event::Mission(MissionEvent::StepStarted { index, kind }) => self.text(
                 MAV_SEVERITY_INFO,
                 &format!("step {index} started: {kind}"),

@@ -192,7 +192,7 @@ impl Bench {
 pub fn record(t_s: f64, mode: GliderMode, events: Vec<Event>) -> CycleRecord {
     CycleRecord {
         t_s,
-        mode: mode.name(),
+        mode: mode.kind(),
         step: Some(2),
         pitch: PitchEstimate {
             pitch_rad: -0.3,

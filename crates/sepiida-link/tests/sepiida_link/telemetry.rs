@@ -199,7 +199,7 @@ fn device_faults_every_cycle_are_reported_once_per_five_seconds() {
     let mut msgs = Vec::new();
     for k in 0..500 {
         let t = k as f64 * 0.02; // 10 s at 50 Hz
-        let ev = vec![Event::DeviceFault("pressure".into())];
+        let ev = vec![Event::DeviceFault(sepiida_fsw::Device::Pressure)];
         link.telemetry_messages(
             t,
             GliderMode::Idle,

@@ -6,7 +6,7 @@
 //! every mismatch at once. The runs are lockstep SITL, 10–600 s of simulated time each.
 
 use sepiida_fsw::params::Registry;
-use sepiida_fsw::{CycleRecord, Event, Mission};
+use sepiida_fsw::{CycleRecord, Event, Mission, ModeKind};
 use sepiida_model::{PAPER_VEHICLE_TOML, Vehicle, idx};
 use sepiida_sim::sitl::{Fault, FaultAt, Sitl, SitlConfig, SitlEnd};
 
@@ -36,11 +36,12 @@ fn missions() -> Vec<(String, String)> {
 }
 
 /// When the fault strikes: 30 s in, except in `mass-steps`, whose own abrupt steps end it at
-/// 15 s (PITCH_ENVELOPE, docs/model.md §8), and `ident-vehicle`, whose staircase tips the
-/// vehicle past the default PIT_LIMIT within its first 30 s (it is meant to be flown
-/// tethered with the limit raised): their faults strike at 2 s.
+/// 15 s (PITCH_ENVELOPE, docs/model.md §8), so its faults strike at 2 s.
 fn strike_s(mission: &str) -> f64 {
-    if matches!(mission, "mass-steps.toml" | "ident-vehicle.toml") {
+    // mass-steps is short; ident-vehicle's staircase tips the vehicle past the default
+    // PIT_LIMIT within its first minute (the sitl test checks that abort), so the fault
+    // must strike before.
+    if mission == "mass-steps.toml" || mission == "ident-vehicle.toml" {
         2.0
     } else {
         30.0
@@ -128,7 +129,7 @@ fn judge(mission: &str, fault: Fault, f: &Flown) -> Option<String> {
         ));
     }
     let last = f.records.last().expect("at least one cycle");
-    if last.mode != "SURFACED" {
+    if last.mode != ModeKind::Surfaced {
         return Some(format!(
             "the run ended surfaced, the flight software in {}",
             last.mode

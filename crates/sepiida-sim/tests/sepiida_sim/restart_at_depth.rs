@@ -5,7 +5,7 @@
 //! leaves it; the recovery must bring it to the surface with whatever sensors still work.
 
 use sepiida_fsw::params::Registry;
-use sepiida_fsw::{CycleRecord, Event};
+use sepiida_fsw::{CycleRecord, Event, ModeKind};
 use sepiida_model::{PAPER_VEHICLE_TOML, Vehicle, idx};
 use sepiida_sim::sitl::{Fault, FaultAt, Sitl, SitlConfig, SitlEnd};
 
@@ -84,7 +84,7 @@ fn without_a_recovery_a_restarted_vehicle_stays_at_depth() {
     // What a refusal to run left: nothing commands the actuators, and the neutral vehicle
     // stays where the crash left it.
     let f = restart(&[], false, 300.0);
-    assert_eq!(f.end, SitlEnd::TimeCap("IDLE"));
+    assert_eq!(f.end, SitlEnd::TimeCap(ModeKind::Idle));
     assert!(
         f.final_depth_m > START_DEPTH_M - 2.0,
         "still at {:.1} m",

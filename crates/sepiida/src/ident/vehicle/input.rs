@@ -7,6 +7,7 @@
 use std::path::Path;
 
 use anyhow::{Context, anyhow, bail};
+use sepiida_fsw::ModeKind;
 use sepiida_ident::vehicle::{Experiment, InitialState, MIN_SAMPLES};
 use sepiida_log::{LogEnd, read_log};
 use sepiida_model::Vehicle;
@@ -49,7 +50,7 @@ fn label_of(path: &Path) -> String {
 /// One logged cycle, as far as the fit needs it.
 struct Cycle {
     t_s: f64,
-    mode: String,
+    mode: ModeKind,
     pitch_rad: f64,
     rate_rad_s: f64,
     depth_m: f64,
@@ -60,7 +61,7 @@ struct Cycle {
 }
 
 /// The mode the characterisation routines run in: the records of a mission.
-const MISSION_MODE: &str = "MISSION";
+const MISSION_MODE: ModeKind = ModeKind::Mission;
 
 /// A flight log: each unbroken run of `MISSION` cycles is one experiment.
 pub fn from_log(label: &str, bytes: &[u8], vehicle: &Vehicle) -> anyhow::Result<Loaded> {
@@ -125,9 +126,10 @@ fn cycle(v: &Value) -> anyhow::Result<Cycle> {
     let t_s = number(v, "/t_s", "t_s")?;
     let mode = v
         .pointer("/mode")
-        .and_then(Value::as_str)
-        .ok_or_else(|| anyhow!("field `mode` is missing or not text"))?
-        .to_string();
+        .ok_or_else(|| anyhow!("field `mode` is missing"))?;
+    // The log writes a mode by its serde name; an unknown one says which are known.
+    let mode: ModeKind =
+        serde_json::from_value(mode.clone()).map_err(|e| anyhow!("field `mode`: {e}"))?;
     Ok(Cycle {
         t_s,
         pitch_rad: number(v, "/pitch/pitch_rad", "pitch.pitch_rad")?,
