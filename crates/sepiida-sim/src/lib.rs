@@ -13,12 +13,14 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod batch;
 pub mod columns;
 pub mod integrate;
 pub mod run;
 pub mod scenario;
 pub mod sitl;
 
+pub use batch::{LANES, batchable, run_batch};
 pub use integrate::{
     Crossing, DormandPrince54, Event, IntegrationError, Integrator, OdeSystem, Rk4, integrate,
 };

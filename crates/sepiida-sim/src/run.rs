@@ -140,8 +140,9 @@ pub struct Run {
 
 /// A scenario bound to a vehicle, ready to run.
 pub struct Simulation {
-    plant: Plant,
-    scenario: Scenario,
+    pub(crate) plant: Plant,
+    pub(crate) scenario: Scenario,
+    pub(crate) options: ModelOptions,
 }
 
 impl Simulation {
@@ -155,6 +156,7 @@ impl Simulation {
         Self {
             plant: Plant::new(vehicle, options),
             scenario,
+            options,
         }
     }
 
@@ -367,7 +369,7 @@ impl Simulation {
         Ok(stats.summary(t, stop))
     }
 
-    fn sample(&self, t: f64, y: &State) -> Sample {
+    pub(crate) fn sample(&self, t: f64, y: &State) -> Sample {
         let (dy, obs) = self.plant.evaluate(y);
         self.sample_from(t, y, &dy, &obs)
     }
@@ -402,8 +404,8 @@ pub(crate) fn segment_steps(start: f64, end: f64, step_s: f64) -> (u64, bool) {
 }
 
 /// What the summary accumulates while the samples go by.
-struct Stats {
-    last: Sample,
+pub(crate) struct Stats {
+    pub(crate) last: Sample,
     pitch_min_rad: f64,
     pitch_max_rad: f64,
     outside_s: f64,
@@ -412,7 +414,7 @@ struct Stats {
 }
 
 impl Stats {
-    fn new(first: Sample) -> Self {
+    pub(crate) fn new(first: Sample) -> Self {
         let th = first.state[idx::THETA];
         Self {
             last: first,
@@ -426,23 +428,33 @@ impl Stats {
 
     #[inline]
     fn count_step(&mut self, h: f64, obs_at_end: &Observation) {
+        self.count_flags(
+            h,
+            obs_at_end.hydro.outside_envelope,
+            obs_at_end.hydro.drag_clamped,
+        );
+    }
+
+    /// A step of `h` with the envelope flags of the evaluation at its end.
+    #[inline]
+    pub(crate) fn count_flags(&mut self, h: f64, outside_envelope: bool, drag_clamped: bool) {
         self.steps += 1;
-        if obs_at_end.hydro.outside_envelope {
+        if outside_envelope {
             self.outside_s += h;
         }
-        if obs_at_end.hydro.drag_clamped {
+        if drag_clamped {
             self.clamped_s += h;
         }
     }
 
-    fn take(&mut self, s: Sample) {
+    pub(crate) fn take(&mut self, s: Sample) {
         let th = s.state[idx::THETA];
         self.pitch_min_rad = self.pitch_min_rad.min(th);
         self.pitch_max_rad = self.pitch_max_rad.max(th);
         self.last = s;
     }
 
-    fn summary(&self, t: f64, stop: StopReason) -> Summary {
+    pub(crate) fn summary(&self, t: f64, stop: StopReason) -> Summary {
         Summary {
             duration_s: t,
             stop,

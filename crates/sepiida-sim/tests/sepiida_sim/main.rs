@@ -2,6 +2,7 @@
 //! physics checks, scenario files, the run loop, the flight software flown in lockstep SITL, every
 //! injectable fault on every mission, and a restart at depth.
 
+mod batch;
 mod fault_table;
 mod paper_scenarios;
 mod physics;
