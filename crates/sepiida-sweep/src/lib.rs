@@ -33,6 +33,10 @@ pub use output::{OutputError, ROW_GROUP, ResultsWriter, merge, read_results};
 pub use plan::{Member, Shard, plan, plan_shard};
 pub use spec::{Spec, SpecError};
 
+/// Members handed to the batch integrator at a time: two batches of
+/// [`sepiida_sim::LANES`], small enough that a row group still spreads over every thread.
+pub const BATCH: usize = 2 * sepiida_sim::LANES;
+
 /// Run `shard` of the sweep on `threads` threads (None: one per core) and write its rows to
 /// `out`. `progress` is called with the number of members done after each one finishes
 /// (from the worker threads). Failing members are rows with their error; only trouble with
@@ -68,17 +72,30 @@ pub fn run_with<E>(
     }
     let pool = builder.build().expect("a thread pool can be built");
     let done = AtomicU64::new(0);
+    // Scenario members run in groups of BATCH consecutive members (by index, never by
+    // thread) through the batch integrator; a member's result does not depend on its group.
+    let reference = member::reference_scenario(spec);
     for chunk in members.chunks(ROW_GROUP) {
         // Collected in input order whatever the order the threads finish in.
-        let rows: Vec<MemberResult> = pool.install(|| {
-            chunk
+        let rows: Vec<MemberResult> = pool.install(|| match &reference {
+            Some(reference) => chunk
+                .par_chunks(BATCH)
+                .flat_map_iter(|group| {
+                    let r = member::run_members(spec, group, reference);
+                    progress(
+                        done.fetch_add(group.len() as u64, Ordering::Relaxed) + group.len() as u64,
+                    );
+                    r
+                })
+                .collect(),
+            None => chunk
                 .par_iter()
                 .map(|m| {
                     let r = run_member(spec, m);
                     progress(done.fetch_add(1, Ordering::Relaxed) + 1);
                     r
                 })
-                .collect()
+                .collect(),
         });
         sink(&rows)?;
     }

@@ -2,6 +2,7 @@
 //! metrics as the samples stream past (nothing of the time series is kept).
 
 use sepiida_fsw::Event;
+use sepiida_fsw::params::Registry;
 use sepiida_model::{Vehicle, idx};
 use sepiida_sim::sitl::{Sitl, SitlConfig, SitlEnd};
 use sepiida_sim::{Scenario, Simulation};
@@ -64,7 +65,121 @@ pub fn run_member(spec: &Spec, member: &Member) -> MemberResult {
     }
 }
 
-fn run_inner(spec: &Spec, member: &Member) -> Result<Outcome, String> {
+/// A scenario member ready to run: its simulation and what its rows need.
+struct Prepared {
+    sim: Simulation,
+    vehicle: Vehicle,
+    rest_pitch: bool,
+}
+
+/// The spec's base scenario on the base vehicle: the timing that members are batched
+/// against ([`sepiida_sim::can_batch`]). None for a mission, or if the base does not load
+/// (then every member runs alone and reports its own error).
+pub fn reference_scenario(spec: &Spec) -> Option<Scenario> {
+    let Base::Scenario { doc, .. } = &spec.base else {
+        return None;
+    };
+    let vehicle = Vehicle::from_toml_str(&toml::to_string(&spec.vehicle_doc).ok()?).ok()?;
+    Scenario::from_toml_str(&toml::to_string(doc).ok()?, &vehicle).ok()
+}
+
+/// Run scenario members together through the batch integrator ([`sepiida_sim::run_batch`]):
+/// the same rows as [`run_member`] on each, to the batch integrator's bound (docs/sweep.md).
+/// Members of a mission, and any member whose scenario does not share `reference`'s timing,
+/// run alone. A panic anywhere reruns the members one at a time, so that it lands on the
+/// member that caused it.
+pub fn run_members(spec: &Spec, members: &[Member], reference: &Scenario) -> Vec<MemberResult> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        run_members_inner(spec, members, reference)
+    }))
+    .unwrap_or_else(|_| members.iter().map(|m| run_member(spec, m)).collect())
+}
+
+fn run_members_inner(spec: &Spec, members: &[Member], reference: &Scenario) -> Vec<MemberResult> {
+    let mut outcomes: Vec<Option<Result<Outcome, String>>> = vec![None; members.len()];
+    let mut ready: Vec<(usize, Prepared)> = Vec::new();
+    for (i, m) in members.iter().enumerate() {
+        match prepare(spec, m) {
+            Ok(Ready::Scenario(p)) => ready.push((i, p)),
+            Ok(Ready::Mission) => outcomes[i] = Some(run_inner(spec, m)),
+            Err(e) => outcomes[i] = Some(Err(e)),
+        }
+    }
+    let (index, prepared): (Vec<usize>, Vec<Prepared>) = ready.into_iter().unzip();
+    let mut sims: Vec<Simulation> = Vec::with_capacity(prepared.len());
+    let mut rows: Vec<(Vehicle, bool)> = Vec::with_capacity(prepared.len());
+    for p in prepared {
+        sims.push(p.sim);
+        rows.push((p.vehicle, p.rest_pitch));
+    }
+    let mut accs: Vec<Accumulator> = sims
+        .iter()
+        .map(|_| Accumulator::new(&spec.metrics))
+        .collect();
+    let mut row = Vec::with_capacity(spec.columns.len());
+    let results = sepiida_sim::run_batch(&mut sims, reference, |k, s| {
+        let (vehicle, rest_pitch) = &rows[k];
+        sepiida_sim::columns::row(s, vehicle, *rest_pitch, &mut row);
+        accs[k].push(&row, s.state[idx::Z]);
+    });
+    for ((i, acc), r) in index.into_iter().zip(accs).zip(results) {
+        outcomes[i] = Some(
+            r.map(|summary| scenario_outcome(&summary, acc))
+                .map_err(|e| format!("integration: {e}")),
+        );
+    }
+    members
+        .iter()
+        .zip(outcomes)
+        .map(|(m, o)| MemberResult {
+            member: m.index,
+            seed: m.seed,
+            values: m.values.clone(),
+            outcome: o.expect("every member ran"),
+        })
+        .collect()
+}
+
+fn scenario_outcome(summary: &sepiida_sim::Summary, acc: Accumulator) -> Outcome {
+    Outcome {
+        end: summary.stop.to_string(),
+        end_time_s: summary.duration_s,
+        abort_cause: None,
+        abort_time_s: None,
+        max_depth_m: acc.max_depth_m,
+        time_outside_envelope_s: Some(summary.time_outside_envelope_s),
+        metrics: acc.finish(),
+    }
+}
+
+enum Ready {
+    Scenario(Prepared),
+    Mission,
+}
+
+/// A scenario member's simulation, built as [`run_member`] builds it.
+fn prepare(spec: &Spec, member: &Member) -> Result<Ready, String> {
+    let (vehicle, _, base_doc) = documents(spec, member)?;
+    match &spec.base {
+        Base::Scenario { doc, .. } => {
+            let text =
+                toml::to_string(base_doc.as_ref().unwrap_or(doc)).map_err(|e| e.to_string())?;
+            let scenario =
+                Scenario::from_toml_str(&text, &vehicle).map_err(|e| format!("scenario: {e}"))?;
+            let rest_pitch = sepiida_sim::columns::has_rest_pitch(&vehicle);
+            Ok(Ready::Scenario(Prepared {
+                sim: Simulation::new(vehicle.clone(), scenario),
+                vehicle,
+                rest_pitch,
+            }))
+        }
+        Base::Mission { .. } => Ok(Ready::Mission),
+    }
+}
+
+/// The member's vehicle, flight-software parameters and edited base document (None: the
+/// base unchanged).
+fn documents(spec: &Spec, member: &Member) -> Result<(Vehicle, Registry, Option<Table>), String> {
     // Set the values in copies of the base documents.
     let mut vehicle_doc: Option<Table> = None;
     let mut base_doc: Option<Table> = None;
@@ -93,6 +208,11 @@ fn run_inner(spec: &Spec, member: &Member) -> Result<Outcome, String> {
     let vehicle_text = toml::to_string(vehicle_doc.as_ref().unwrap_or(&spec.vehicle_doc))
         .map_err(|e| format!("vehicle: {e}"))?;
     let vehicle = Vehicle::from_toml_str(&vehicle_text).map_err(|e| format!("vehicle: {e}"))?;
+    Ok((vehicle, params, base_doc))
+}
+
+fn run_inner(spec: &Spec, member: &Member) -> Result<Outcome, String> {
+    let (vehicle, params, base_doc) = documents(spec, member)?;
     let base_text =
         |doc: &Table| toml::to_string(base_doc.as_ref().unwrap_or(doc)).map_err(|e| e.to_string());
 
