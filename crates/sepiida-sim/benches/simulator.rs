@@ -114,6 +114,84 @@ fn sitl_speed(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, rk4_steps, paper_scenario_wall_time, sitl_speed);
+/// Members of a Fig. 15 Monte Carlo (drag, lift slope, battery mass and ballast differ),
+/// the first `duration_s` of the staircase.
+fn fig15_members(n: usize, duration_s: f64) -> Vec<Simulation> {
+    (0..n)
+        .map(|i| {
+            let f = i as f64 / n as f64 - 0.5;
+            let mut v = Vehicle::from_toml_str(PAPER_VEHICLE_TOML).unwrap();
+            v.hydro.k_d0 *= 1.0 + 0.2 * f;
+            v.hydro.k_alpha *= 1.0 - 0.2 * f;
+            v.movable.mass_kg *= 1.0 + 0.05 * f;
+            let mut sc = Scenario::from_toml_str(paper_scenarios::FIG15, &v).unwrap();
+            sc.duration_s = duration_s;
+            for c in &mut sc.schedule {
+                c.commands.bladder_volume_m3 += f * 10e-6;
+            }
+            Simulation::new(v, sc)
+        })
+        .collect()
+}
+
+/// Member-steps per second: members one at a time (the scalar loop) against the batch
+/// integrator, on one thread and on two (each thread half the members; members per thread
+/// is how the sweep ran before the batch integrator).
+fn batch_throughput(c: &mut Criterion) {
+    const MEMBERS: usize = 16;
+    const DURATION_S: f64 = 40.0;
+    let steps = (DURATION_S / 0.01) as u64;
+    let reference = fig15_members(1, DURATION_S)[0].scenario().clone();
+    let scalar = |sims: &mut [Simulation]| {
+        for s in sims {
+            black_box(s.run_streaming(
+                |_| {},
+                |x| {
+                    black_box(x);
+                },
+            ))
+            .unwrap();
+        }
+    };
+    let batch = |sims: &mut [Simulation]| {
+        for r in sepiida_sim::run_batch(sims, &reference, |_, x| {
+            black_box(x);
+        }) {
+            black_box(r).unwrap();
+        }
+    };
+    let mut group = c.benchmark_group("batch");
+    group.throughput(Throughput::Elements(MEMBERS as u64 * steps));
+    group.sample_size(10);
+    for threads in [1usize, 2] {
+        for (name, run) in [
+            ("scalar", &scalar as &(dyn Fn(&mut [Simulation]) + Sync)),
+            ("batch", &batch),
+        ] {
+            group.bench_function(format!("{name}_{threads}_threads"), |b| {
+                b.iter_batched(
+                    || fig15_members(MEMBERS, DURATION_S),
+                    |mut sims| {
+                        std::thread::scope(|sc| {
+                            for part in sims.chunks_mut(MEMBERS / threads) {
+                                sc.spawn(move || run(part));
+                            }
+                        })
+                    },
+                    BatchSize::LargeInput,
+                )
+            });
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(
+    benches,
+    rk4_steps,
+    paper_scenario_wall_time,
+    sitl_speed,
+    batch_throughput
+);
 
 criterion_main!(benches);

@@ -14,9 +14,9 @@
 //! is IEEE arithmetic, lane by lane, so a member's result does not depend on which members
 //! share its batch, nor on the machine's vector width.
 //!
-//! Members that cannot share a batch (another integrator, different times or durations,
-//! stop events, model switches) run one at a time through [`Simulation::run_streaming`];
-//! [`batchable`] says which. A member whose state stops being finite leaves its lane
+//! Members that cannot share a batch (another integrator, other times or durations than the
+//! reference scenario, stop events, model switches) run one at a time through
+//! [`Simulation::run_streaming`]; [`can_batch`] says which. A member whose state stops being finite leaves its lane
 //! masked: its error is kept, its samples stop, the other lanes go on.
 
 use sepiida_model::{STATE_LEN, State, idx};
@@ -24,59 +24,65 @@ use wide::{CmpEq, CmpGe, CmpGt, CmpLt, CmpNe, f64x4};
 
 use crate::integrate::IntegrationError;
 use crate::run::{Sample, Simulation, Stats, StopReason, Summary, segment_steps};
-use crate::scenario::IntegratorChoice;
+use crate::scenario::{IntegratorChoice, Scenario};
 
 /// Members stepped together.
 pub const LANES: usize = 4;
 
 type V = f64x4;
 
-/// Whether the members can share batches: fixed-step RK4 with one step, the same duration,
-/// sample interval and command times, no stop events, hydrodynamics on.
-pub fn batchable(sims: &[Simulation]) -> bool {
-    let Some(first) = sims.first() else {
-        return true;
-    };
-    let a = &first.scenario;
+/// Whether a member can share batches with the others of `reference`'s timing: fixed-step
+/// RK4 with the reference's step, its duration, sample interval and command times, no stop
+/// events, hydrodynamics on. A property of the member alone, so that which members are
+/// batched never depends on which others run beside it (a shard, a thread's share).
+pub fn can_batch(sim: &Simulation, reference: &Scenario) -> bool {
+    let (a, b) = (reference, &sim.scenario);
     let IntegratorChoice::Rk4(rk) = a.integrator else {
         return false;
     };
-    sims.iter().all(|s| {
-        let b = &s.scenario;
-        matches!(b.integrator, IntegratorChoice::Rk4(r) if r.step_s == rk.step_s)
-            && s.options.hydrodynamics
-            && !b.stop_at_surface
-            && b.stop_at_depth_m.is_none()
-            && b.duration_s == a.duration_s
-            && b.sample_interval_s == a.sample_interval_s
-            && b.schedule.len() == a.schedule.len()
-            && b.schedule
-                .iter()
-                .zip(&a.schedule)
-                .all(|(x, y)| x.t_s == y.t_s)
-    })
+    matches!(b.integrator, IntegratorChoice::Rk4(r) if r.step_s == rk.step_s)
+        && sim.options.hydrodynamics
+        && !b.stop_at_surface
+        && b.stop_at_depth_m.is_none()
+        && b.duration_s == a.duration_s
+        && b.sample_interval_s == a.sample_interval_s
+        && b.schedule.len() == a.schedule.len()
+        && b.schedule
+            .iter()
+            .zip(&a.schedule)
+            .all(|(x, y)| x.t_s == y.t_s)
 }
 
-/// Run every simulation to its end, [`LANES`] at a time where they are [`batchable`], else
-/// one at a time. `on_sample(i, sample)` gets member i's samples, each member's in time
-/// order (the members' samples interleave). Returns each member's summary or error, in
-/// order.
+/// Run every simulation to its end: those that [`can_batch`] with `reference`, [`LANES`] at
+/// a time in their order; the others one at a time through [`Simulation::run_streaming`].
+/// `on_sample(i, sample)` gets member i's samples, each member's in time order (the
+/// members' samples interleave). Returns each member's summary or error, in order.
 pub fn run_batch(
     sims: &mut [Simulation],
+    reference: &Scenario,
     mut on_sample: impl FnMut(usize, &Sample),
 ) -> Vec<Result<Summary, IntegrationError>> {
-    if !batchable(sims) {
-        return sims
-            .iter_mut()
-            .enumerate()
-            .map(|(i, s)| s.run_streaming(|_| {}, |x| on_sample(i, x)))
-            .collect();
+    let mut out: Vec<Option<Result<Summary, IntegrationError>>> =
+        (0..sims.len()).map(|_| None).collect();
+    let mut batched: Vec<(usize, &mut Simulation)> = Vec::new();
+    for (i, s) in sims.iter_mut().enumerate() {
+        if can_batch(s, reference) {
+            batched.push((i, s));
+        } else {
+            out[i] = Some(s.run_streaming(|_| {}, |x| on_sample(i, x)));
+        }
     }
-    let mut out = Vec::with_capacity(sims.len());
-    for (g, group) in sims.chunks_mut(LANES).enumerate() {
-        out.extend(run_group(group, |l, s| on_sample(g * LANES + l, s)));
+    for group in batched.chunks_mut(LANES) {
+        let index: Vec<usize> = group.iter().map(|g| g.0).collect();
+        let mut members: Vec<&mut Simulation> = group.iter_mut().map(|g| &mut *g.1).collect();
+        let results = run_group(&mut members, |l, s| on_sample(index[l], s));
+        for (i, r) in index.into_iter().zip(results) {
+            out[i] = Some(r);
+        }
     }
-    out
+    out.into_iter()
+        .map(|r| r.expect("every member ran"))
+        .collect()
 }
 
 /// Per-lane constants of the model (a vehicle's numbers and its commands).
@@ -115,7 +121,7 @@ struct Lanes {
 }
 
 /// One lane's value of each, for lanes 0..n; the missing lanes repeat lane 0.
-fn gather(sims: &[Simulation], f: impl Fn(&Simulation) -> f64) -> V {
+fn gather(sims: &[&mut Simulation], f: impl Fn(&Simulation) -> f64) -> V {
     let mut a = [f(&sims[0]); LANES];
     for (x, s) in a.iter_mut().zip(sims) {
         *x = f(s);
@@ -124,7 +130,7 @@ fn gather(sims: &[Simulation], f: impl Fn(&Simulation) -> f64) -> V {
 }
 
 impl Lanes {
-    fn new(sims: &[Simulation]) -> Self {
+    fn new(sims: &[&mut Simulation]) -> Self {
         let v = |f: fn(&sepiida_model::Vehicle) -> f64| gather(sims, |s| f(s.plant.vehicle()));
         Lanes {
             g: v(|v| v.gravity_m_s2),
@@ -289,7 +295,7 @@ fn lane(y: &[V; STATE_LEN], l: usize) -> State {
 
 /// Up to [`LANES`] batchable members together: Simulation::run_rk4 without the events.
 fn run_group(
-    sims: &mut [Simulation],
+    sims: &mut [&mut Simulation],
     mut on_sample: impl FnMut(usize, &Sample),
 ) -> Vec<Result<Summary, IntegrationError>> {
     let n = sims.len();
@@ -303,7 +309,7 @@ fn run_group(
         s.plant.set_commands(c);
     }
     let mut lanes = Lanes::new(sims);
-    let starts: Vec<State> = sims.iter().map(Simulation::initial_state).collect();
+    let starts: Vec<State> = sims.iter().map(|s| s.initial_state()).collect();
     let mut y: [V; STATE_LEN] =
         std::array::from_fn(|i| V::from(std::array::from_fn(|l| starts[l.min(n - 1)][i])));
     let mut t = 0.0;

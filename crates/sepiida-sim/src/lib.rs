@@ -20,7 +20,7 @@ pub mod run;
 pub mod scenario;
 pub mod sitl;
 
-pub use batch::{LANES, batchable, run_batch};
+pub use batch::{LANES, can_batch, run_batch};
 pub use integrate::{
     Crossing, DormandPrince54, Event, IntegrationError, Integrator, OdeSystem, Rk4, integrate,
 };

@@ -3,7 +3,7 @@
 
 use sepiida_model::{PAPER_VEHICLE_TOML, Vehicle, idx};
 use sepiida_sim::{
-    IntegrationError, LANES, Sample, Scenario, Simulation, Summary, batchable, paper_scenarios,
+    IntegrationError, LANES, Sample, Scenario, Simulation, Summary, can_batch, paper_scenarios,
     run_batch,
 };
 
@@ -39,7 +39,8 @@ fn scalar(sims: &mut [Simulation]) -> Results {
 
 fn batch(sims: &mut [Simulation]) -> Results {
     let mut samples = vec![Vec::new(); sims.len()];
-    let res = run_batch(sims, |i, x| samples[i].push(*x));
+    let reference = member(0).scenario().clone();
+    let res = run_batch(sims, &reference, |i, x| samples[i].push(*x));
     (res, samples)
 }
 
@@ -69,7 +70,7 @@ fn batch_matches_scalar_for_members_with_different_parameters() {
     // Six members: one full batch and one of two lanes (the rest padding).
     let mut a: Vec<Simulation> = (0..6).map(member).collect();
     let mut b: Vec<Simulation> = (0..6).map(member).collect();
-    assert!(batchable(&a));
+    assert!(a.iter().all(|s| can_batch(s, b[0].scenario())));
     let (rs, ss) = scalar(&mut a);
     let (rb, sb) = batch(&mut b);
     let mut worst = [0.0f64; 8];
@@ -128,7 +129,7 @@ fn a_member_that_fails_leaves_its_lane_and_the_others_run_on() {
     let mut sc = Scenario::from_toml_str(paper_scenarios::FIG15, &bad).unwrap();
     sc.duration_s = 200.0;
     sims[1] = Simulation::new(bad.clone(), sc.clone());
-    assert!(batchable(&sims));
+    assert!(can_batch(&sims[1], sims[0].scenario()));
     let (rb, sb) = batch(&mut sims);
     let (rs, _) = scalar(&mut [Simulation::new(bad, sc)]);
     // Both fail, as they must with a NaN in the loads. Not at the same time: the scalar
@@ -148,21 +149,22 @@ fn a_member_that_fails_leaves_its_lane_and_the_others_run_on() {
 
 #[test]
 fn members_that_cannot_share_a_batch_run_one_at_a_time() {
-    let mut sims: Vec<Simulation> = (0..3).map(member).collect();
-    let mut v = Vehicle::from_toml_str(PAPER_VEHICLE_TOML).unwrap();
-    v.hydro.k_d0 *= 1.1;
-    let mut sc = Scenario::from_toml_str(paper_scenarios::FIG18, &v).unwrap();
-    sc.duration_s = 100.0;
-    sims.push(Simulation::new(v, sc));
-    assert!(!batchable(&sims));
-    let mut again: Vec<Simulation> = (0..3).map(member).collect();
-    again.push(sims.pop().unwrap());
-    let mut copy: Vec<Simulation> = (0..3).map(member).collect();
-    let mut v = Vehicle::from_toml_str(PAPER_VEHICLE_TOML).unwrap();
-    v.hydro.k_d0 *= 1.1;
-    let mut sc = Scenario::from_toml_str(paper_scenarios::FIG18, &v).unwrap();
-    sc.duration_s = 100.0;
-    copy.push(Simulation::new(v, sc));
-    // Unbatchable: exactly the scalar loop, bit for bit.
-    assert_eq!(batch(&mut again), scalar(&mut copy));
+    let other = || {
+        let mut v = Vehicle::from_toml_str(PAPER_VEHICLE_TOML).unwrap();
+        v.hydro.k_d0 *= 1.1;
+        let mut sc = Scenario::from_toml_str(paper_scenarios::FIG18, &v).unwrap();
+        sc.duration_s = 100.0;
+        Simulation::new(v, sc)
+    };
+    let mut mixed: Vec<Simulation> = vec![member(0), other(), member(1), member(2)];
+    assert!(!can_batch(&mixed[1], mixed[0].scenario()));
+    let (rm, sm) = batch(&mut mixed);
+    // The odd one: exactly the scalar loop, bit for bit.
+    let (rs, ss) = scalar(&mut [other()]);
+    assert_eq!((&rm[1], &sm[1]), (&rs[0], &ss[0]));
+    // The others: batched together, the same bits as in a batch of their own.
+    let (rb, sb) = batch(&mut [member(0), member(1), member(2)]);
+    for (k, i) in [0usize, 2, 3].into_iter().enumerate() {
+        assert_eq!((&rm[i], &sm[i]), (&rb[k], &sb[k]), "member {i}");
+    }
 }
