@@ -122,7 +122,7 @@ struct Lanes {
 
 /// One lane's value of each, for lanes 0..n; the missing lanes repeat lane 0.
 fn gather(sims: &[&mut Simulation], f: impl Fn(&Simulation) -> f64) -> V {
-    let mut a = [f(&sims[0]); LANES];
+    let mut a = [f(sims[0]); LANES];
     for (x, s) in a.iter_mut().zip(sims) {
         *x = f(s);
     }

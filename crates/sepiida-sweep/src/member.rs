@@ -100,8 +100,8 @@ fn run_members_inner(spec: &Spec, members: &[Member], reference: &Scenario) -> V
     let mut ready: Vec<(usize, Prepared)> = Vec::new();
     for (i, m) in members.iter().enumerate() {
         match prepare(spec, m) {
-            Ok(Ready::Scenario(p)) => ready.push((i, p)),
-            Ok(Ready::Mission) => outcomes[i] = Some(run_inner(spec, m)),
+            Ok(Some(p)) => ready.push((i, p)),
+            Ok(None) => outcomes[i] = Some(run_inner(spec, m)),
             Err(e) => outcomes[i] = Some(Err(e)),
         }
     }
@@ -152,13 +152,8 @@ fn scenario_outcome(summary: &sepiida_sim::Summary, acc: Accumulator) -> Outcome
     }
 }
 
-enum Ready {
-    Scenario(Prepared),
-    Mission,
-}
-
-/// A scenario member's simulation, built as [`run_member`] builds it.
-fn prepare(spec: &Spec, member: &Member) -> Result<Ready, String> {
+/// A scenario member's simulation, built as [`run_member`] builds it (None: a mission).
+fn prepare(spec: &Spec, member: &Member) -> Result<Option<Prepared>, String> {
     let (vehicle, _, base_doc) = documents(spec, member)?;
     match &spec.base {
         Base::Scenario { doc, .. } => {
@@ -167,13 +162,13 @@ fn prepare(spec: &Spec, member: &Member) -> Result<Ready, String> {
             let scenario =
                 Scenario::from_toml_str(&text, &vehicle).map_err(|e| format!("scenario: {e}"))?;
             let rest_pitch = sepiida_sim::columns::has_rest_pitch(&vehicle);
-            Ok(Ready::Scenario(Prepared {
+            Ok(Some(Prepared {
                 sim: Simulation::new(vehicle.clone(), scenario),
                 vehicle,
                 rest_pitch,
             }))
         }
-        Base::Mission { .. } => Ok(Ready::Mission),
+        Base::Mission { .. } => Ok(None),
     }
 }
 
