@@ -13,12 +13,14 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod batch;
 pub mod columns;
 pub mod integrate;
 pub mod run;
 pub mod scenario;
 pub mod sitl;
 
+pub use batch::{LANES, can_batch, run_batch};
 pub use integrate::{
     Crossing, DormandPrince54, IntegrationError, Integrator, OdeSystem, Rk4, StopCondition,
     integrate,
