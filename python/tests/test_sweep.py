@@ -78,7 +78,9 @@ def test_thread_count_and_shards_do_not_change_a_row(small_spec, whole, tmp_path
 
 def test_a_member_at_the_nominal_values_is_the_plain_simulation(tmp_path):
     # A one-member grid at the paper vehicle's own values: its metrics must be the min, max
-    # and final of simulate()'s columns, exactly.
+    # and final of simulate()'s columns. Sweep members are integrated four lanes at a time
+    # (sepiida-sim's batch integrator), whose vector atan2/sin_cos differ from libm's in the
+    # last bits: equal to the 1e-12 bound sepiida-sim's batch tests hold it to.
     text = SMALL.read_text()
     text = text.replace('method = "monte-carlo"', 'method = "grid"').replace("members = 96\n", "")
     text = re.sub(
@@ -90,9 +92,9 @@ def test_a_member_at_the_nominal_values_is_the_plain_simulation(tmp_path):
     rows = sepiida.sweep(spec)
     assert len(rows) == 1, rows.columns
     run = sepiida.simulate("fig15-pwm-staircase")
-    assert rows["pitch_min_deg"][0] == run["pitch_deg"].min()
-    assert rows["pitch_max_deg"][0] == run["pitch_deg"].max()
-    assert rows["final_depth_m"][0] == run["depth_m"][-1]
+    assert rows["pitch_min_deg"][0] == pytest.approx(run["pitch_deg"].min(), rel=1e-12, abs=1e-12)
+    assert rows["pitch_max_deg"][0] == pytest.approx(run["pitch_deg"].max(), rel=1e-12, abs=1e-12)
+    assert rows["final_depth_m"][0] == pytest.approx(run["depth_m"][-1], rel=1e-12, abs=1e-12)
     assert rows["end_time_s"][0] == run["time_s"][-1]
 
 
