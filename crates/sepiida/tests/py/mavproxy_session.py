@@ -2,7 +2,7 @@
 each command is typed once the previous one's answer has been printed. Run by
 tests/sepiida/stock_clients.rs; exits non-zero when an answer does not come in time.
 
-usage: mavproxy_session.py HOST:PORT OUT_DIR
+usage: mavproxy_session.py HOST:PORT PARAM_COUNT OUT_DIR
 """
 import os
 import queue
@@ -12,7 +12,7 @@ import sys
 import threading
 import time
 
-ADDR, OUT = sys.argv[1], sys.argv[2]
+ADDR, COUNT, OUT = sys.argv[1], sys.argv[2], sys.argv[3]
 exe = shutil.which("mavproxy.py")
 if exe is None:
     print("mavproxy.py is not on PATH: pip install MAVProxy", file=sys.stderr)
@@ -50,7 +50,7 @@ def send(cmd):
 
 expect("online system 1", 15)
 send("param fetch")
-print("OK", expect("Received 33 parameters", 15))
+print("OK", expect(f"Received {COUNT} parameters", 15))
 send("param set PIT_KD 0.65")
 time.sleep(1.0)
 send("param fetch PIT_KD")

@@ -137,13 +137,15 @@ fn mavproxy_fetches_and_sets_parameters_lists_waypoints_and_downloads_a_log_two_
     require("MAVProxy", "MAVProxy");
     let dir = Scratch::new("stock-mavproxy");
     let fly = vehicle_with_a_finished_log(dir.path());
+    let count = sepiida_fsw::params::SPECS.len().to_string();
     let out = run_script(
         "mavproxy_session.py",
-        &[&fly.addr, dir.path().to_str().unwrap()],
+        &[&fly.addr, &count, dir.path().to_str().unwrap()],
         Duration::from_secs(120),
     );
+    let received = format!("Received {count} parameters");
     for step in [
-        "Received 33 parameters",
+        received.as_str(),
         "0.649999",
         "Requesting 0 waypoints",
         "Log 1 ",
