@@ -24,7 +24,7 @@ def test_out_of_range_vehicle_value_names_file_key_and_range(repo, tmp_path):
             call()
         msg = str(e.value)
         assert f"vehicle file {path}" in msg
-        assert "`mass.total_kg` = -3 is out of range: allowed" in msg, msg
+        assert "`mass.total_kg` = -3 is not allowed: (0, 10000] kg" in msg, msg
 
 
 def test_misspelt_vehicle_key_is_named_with_its_line(repo, tmp_path):
