@@ -23,7 +23,7 @@ use sepiida_model::{STATE_LEN, State, idx};
 use wide::{CmpEq, CmpGe, CmpGt, CmpLt, CmpNe, f64x4};
 
 use crate::integrate::IntegrationError;
-use crate::run::{Sample, Simulation, Stats, StopReason, Summary, segment_steps};
+use crate::run::{Sample, Simulation, Stats, StopReason, Summary, segment_step, segment_steps};
 use crate::scenario::{IntegratorChoice, Scenario};
 
 /// Members stepped together.
@@ -337,13 +337,7 @@ fn run_group(
             let seg_start = t;
             let (steps, whole) = segment_steps(seg_start, seg_end, step_s);
             for j in 1..=steps {
-                let (h, t_new) = if j < steps {
-                    (step_s, seg_start + j as f64 * step_s)
-                } else if whole {
-                    (step_s, seg_end)
-                } else {
-                    (seg_end - t, seg_end)
-                };
+                let (h, t_new) = segment_step(j, steps, whole, seg_start, seg_end, t, step_s);
                 let y_new = lanes.rk4(&y, &k1, h);
                 let finite = y_new
                     .iter()

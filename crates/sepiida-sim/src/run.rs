@@ -261,13 +261,7 @@ impl Simulation {
                 let seg_start = t;
                 let (n, whole) = segment_steps(seg_start, seg_end, step_s);
                 for j in 1..=n {
-                    let (h, t_new) = if j < n {
-                        (step_s, seg_start + j as f64 * step_s)
-                    } else if whole {
-                        (step_s, seg_end)
-                    } else {
-                        (seg_end - t, seg_end)
-                    };
+                    let (h, t_new) = segment_step(j, n, whole, seg_start, seg_end, t, step_s);
                     let y_new = Rk4::advance_with_first_stage(&self.plant, t, &y, &k1, h);
                     if !y_new.iter().all(|v| v.is_finite()) {
                         return Err(IntegrationError::NotFinite { t_s: t_new });
@@ -410,6 +404,29 @@ pub(crate) fn segment_steps(start: f64, end: f64, step_s: f64) -> (u64, bool) {
     let steps_f = (end - start) / step_s;
     let n = ((steps_f - 1e-7).ceil() as u64).max(1);
     (n, (steps_f - n as f64).abs() <= 1e-7)
+}
+
+/// Step `j` (1-based) of the `steps` that [`segment_steps`] gave for [seg_start, seg_end],
+/// taken from `t`: its length and the time it ends at, as t0 + j·h so that no round-off
+/// accumulates; the last step lands exactly on `seg_end`. The scalar and the batch run loops
+/// both take their steps from here, so their times are the same bits.
+#[inline]
+pub(crate) fn segment_step(
+    j: u64,
+    steps: u64,
+    whole: bool,
+    seg_start: f64,
+    seg_end: f64,
+    t: f64,
+    step_s: f64,
+) -> (f64, f64) {
+    if j < steps {
+        (step_s, seg_start + j as f64 * step_s)
+    } else if whole {
+        (step_s, seg_end)
+    } else {
+        (seg_end - t, seg_end)
+    }
 }
 
 /// How far above z = 0 a sample must be to count as above the surface (m): a surface stop
