@@ -1,7 +1,7 @@
 //! `gcs serve`: the web ground station (crate `sepiida-gcs-web`), started with this
 //! command's link options (--vehicle, --listen, --key, --timeout, --retries).
 
-use std::net::{SocketAddr, ToSocketAddrs};
+use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::time::{SystemTime, UNIX_EPOCH};
 
@@ -30,24 +30,7 @@ pub struct ServeArgs {
 }
 
 pub fn run(ep: &Endpoints, a: ServeArgs) -> Result<(), Fail> {
-    let listen: SocketAddr = ep
-        .listen
-        .parse()
-        .with_context(|| format!("--listen {}: not an address such as 127.0.0.1:0", ep.listen))
-        .map_err(Fail::bad_input)?;
-    let vehicle = ep
-        .vehicle
-        .to_socket_addrs()
-        .with_context(|| format!("--vehicle {}: not an address", ep.vehicle))
-        .map_err(Fail::bad_input)?
-        .find(|v| v.is_ipv4() == listen.is_ipv4())
-        .ok_or_else(|| {
-            anyhow!(
-                "--vehicle {} has no address reachable from --listen {listen}",
-                ep.vehicle
-            )
-        })
-        .map_err(Fail::bad_input)?;
+    let (listen, vehicle) = ep.addresses()?;
     let signing = match &ep.key {
         None => None,
         Some(path) => {

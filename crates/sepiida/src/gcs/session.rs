@@ -32,6 +32,39 @@ pub struct Endpoints {
     pub retry: Retry,
 }
 
+impl Endpoints {
+    /// `--listen` parsed, and `--vehicle` resolved to an address of the same family.
+    pub fn addresses(&self) -> Result<(SocketAddr, SocketAddr), Fail> {
+        let listen: SocketAddr = self
+            .listen
+            .parse()
+            .with_context(|| {
+                format!(
+                    "--listen {}: not an address such as 127.0.0.1:0",
+                    self.listen
+                )
+            })
+            .map_err(Fail::bad_input)?;
+        // A name may resolve to several addresses; take one of the family we listen on, so
+        // that `localhost` works with the default 127.0.0.1 listen address.
+        let vehicle = self
+            .vehicle
+            .to_socket_addrs()
+            .with_context(|| format!("--vehicle {}: not an address", self.vehicle))
+            .map_err(Fail::bad_input)?
+            .find(|a| a.is_ipv4() == listen.is_ipv4())
+            .ok_or_else(|| {
+                anyhow!(
+                    "--vehicle {} has no {} address to reach from --listen {listen}",
+                    self.vehicle,
+                    if listen.is_ipv4() { "IPv4" } else { "IPv6" }
+                )
+            })
+            .map_err(Fail::bad_input)?;
+        Ok((listen, vehicle))
+    }
+}
+
 /// What the link crate's view does not keep but the operator wants to see.
 #[derive(Debug, Clone, Default)]
 pub struct Extra {
@@ -62,27 +95,7 @@ pub struct Session {
 impl Session {
     /// Bind `--listen`, aim at `--vehicle`, load the key.
     pub fn open(ep: &Endpoints) -> Result<Self, Fail> {
-        let listen: SocketAddr = ep
-            .listen
-            .parse()
-            .with_context(|| format!("--listen {}: not an address such as 127.0.0.1:0", ep.listen))
-            .map_err(Fail::bad_input)?;
-        // A name may resolve to several addresses; take one of the family we listen on, so
-        // that `localhost` works with the default 127.0.0.1 listen address.
-        let vehicle = ep
-            .vehicle
-            .to_socket_addrs()
-            .with_context(|| format!("--vehicle {}: not an address", ep.vehicle))
-            .map_err(Fail::bad_input)?
-            .find(|a| a.is_ipv4() == listen.is_ipv4())
-            .ok_or_else(|| {
-                anyhow!(
-                    "--vehicle {} has no {} address to reach from --listen {listen}",
-                    ep.vehicle,
-                    if listen.is_ipv4() { "IPv4" } else { "IPv6" }
-                )
-            })
-            .map_err(Fail::bad_input)?;
+        let (listen, vehicle) = ep.addresses()?;
         let socket = UdpSocket::bind(listen)
             .with_context(|| format!("cannot listen on {listen}"))
             .map_err(Fail::other)?;
