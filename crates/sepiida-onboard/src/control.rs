@@ -22,7 +22,11 @@
 //!
 //! A cycle that starts more than one period late is a host overrun: the deadlines it
 //! missed are skipped and counted, never made up by running cycles back to back (a burst
-//! would command the actuators at the wrong rate and hide the lateness).
+//! would command the actuators at the wrong rate and hide the lateness). Each overrun is
+//! put down to one of two causes: the loop's own work (the last cycle or link work still
+//! running a period past the deadline), which bounded link work must never cause; or the
+//! host waking the loop late after it had finished its work in time (another process, the
+//! kernel, a virtual machine's steal time), which no program can rule out.
 //!
 //! With `--sim` the simulated clock advances one period per cycle, so after a skip the
 //! simulation runs behind the wall clock by the skipped periods (the summary counts them);
@@ -67,6 +71,9 @@ pub struct LoopReport {
     pub cycles: u64,
     /// Cycles that started more than one period late.
     pub host_overruns: u64,
+    /// Those of them whose lateness the loop's own work caused: its last cycle or link work
+    /// ended more than a period after the deadline. The rest are late wake-ups.
+    pub work_overruns: u64,
     /// Deadlines skipped by those cycles.
     pub skipped_deadlines: u64,
     /// Latest start after its deadline (sleep jitter, or an overrun).
@@ -240,6 +247,8 @@ pub fn run<P: FlightTarget>(plant: &mut P, w: Wiring<'_>) -> LoopReport {
     let mut budget = Budget::default();
     let mut saved_params: Registry = plant.flight_software().params().clone();
     let mut telemetry: Vec<Vec<u8>> = Vec::with_capacity(64);
+    // When the loop's own work (a cycle, or link work between cycles) last ended.
+    let mut idle_since = start;
 
     loop {
         if end.is_some_and(|e| deadline >= e) {
@@ -263,6 +272,7 @@ pub fn run<P: FlightTarget>(plant: &mut P, w: Wiring<'_>) -> LoopReport {
                 break;
             };
             side.handle(plant, d, &mut budget);
+            idle_since = Instant::now();
         }
         if let Some(rest) = deadline.checked_duration_since(Instant::now()) {
             std::thread::sleep(rest);
@@ -273,6 +283,9 @@ pub fn run<P: FlightTarget>(plant: &mut P, w: Wiring<'_>) -> LoopReport {
         r.worst_start_late = r.worst_start_late.max(late);
         if late > period {
             r.host_overruns += 1;
+            if idle_since.saturating_duration_since(deadline) > period {
+                r.work_overruns += 1;
+            }
             // Re-anchor on the deadline just before now: the next one is in the future.
             let skip = (late.as_nanos() / period.as_nanos().max(1)) as u64;
             r.skipped_deadlines += skip;
@@ -332,7 +345,8 @@ pub fn run<P: FlightTarget>(plant: &mut P, w: Wiring<'_>) -> LoopReport {
             storage.save_signing_timestamp(ts);
         }
 
-        let work = started.elapsed();
+        idle_since = Instant::now();
+        let work = idle_since - started;
         r.cycle_total += work;
         r.cycle_worst = r.cycle_worst.max(work);
         r.last = Some(rec);

@@ -439,18 +439,23 @@ mod tests {
         let mut net = Net::bind(addr(0)).unwrap();
         let tx = UdpSocket::bind(addr(0)).unwrap();
         let n = QUEUE_DATAGRAMS + 500;
+        // Wait until the receiver has taken `count` datagrams off the socket (bounded).
+        let received = |count: u64| {
+            let deadline = Instant::now() + Duration::from_secs(10);
+            while net.counters.snapshot().datagrams < count && Instant::now() < deadline {
+                std::thread::sleep(Duration::from_millis(1));
+            }
+        };
         for i in 0..n {
             tx.send_to(&(i as u32).to_le_bytes(), net.local).unwrap();
-            if i % 64 == 0 {
-                // Let the receiver keep up with the socket buffer; the queue is not read.
-                std::thread::sleep(Duration::from_millis(1));
+            if i % 64 == 63 {
+                // The socket buffer must not overflow, however loaded the machine: what
+                // this test counts is the queue's drops, not the kernel's.
+                received(i as u64 + 1);
             }
         }
         tx.send_to(&[0u8; MAX_DATAGRAM + 1], net.local).unwrap();
-        let deadline = Instant::now() + Duration::from_secs(5);
-        while net.counters.snapshot().datagrams < n as u64 + 1 && Instant::now() < deadline {
-            std::thread::sleep(Duration::from_millis(5));
-        }
+        received(n as u64 + 1);
         let s = net.counters.snapshot();
         assert_eq!(s.datagrams, n as u64 + 1, "{s:?}");
         assert_eq!(s.oversize, 1);

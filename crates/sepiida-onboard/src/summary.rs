@@ -70,7 +70,15 @@ pub fn text(i: &Inputs<'_>) -> String {
             r.scheduling
         ),
     );
-    line("host overruns", format!("{}", r.host_overruns));
+    line(
+        "host overruns",
+        format!(
+            "{} ({} from the loop's own work running late, {} from the host waking it late)",
+            r.host_overruns,
+            r.work_overruns,
+            r.host_overruns - r.work_overruns
+        ),
+    );
     line("skipped deadlines", format!("{}", r.skipped_deadlines));
     line(
         "missed deadlines",

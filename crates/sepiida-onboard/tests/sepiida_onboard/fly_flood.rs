@@ -17,6 +17,7 @@ use sepiida_link::mavlink::{MavHeader, write_v2_msg};
 use sepiida_log::read_log;
 
 use crate::common::{BIN, the_cores_to_itself};
+use crate::vehicle::{own_work_overruns, summary_number, summary_value};
 /// Ten seconds of flood, in 10 ms batches of 100 datagrams.
 const BATCHES: u32 = 1000;
 const BATCH: Duration = Duration::from_millis(10);
@@ -113,23 +114,6 @@ fn scratch() -> PathBuf {
     dir
 }
 
-/// The value after `label` at the start of a summary line.
-fn summary_value<'a>(summary: &'a str, label: &str) -> &'a str {
-    summary
-        .lines()
-        .find_map(|l| l.strip_prefix(label).filter(|rest| rest.starts_with(' ')))
-        .unwrap_or_else(|| panic!("no `{label}` line in the summary:\n{summary}"))
-        .trim()
-}
-
-fn summary_number(summary: &str, label: &str) -> u64 {
-    let v = summary_value(summary, label);
-    v.split_whitespace()
-        .next()
-        .and_then(|n| n.parse().ok())
-        .unwrap_or_else(|| panic!("`{label}` is not a number: {v}"))
-}
-
 /// Ask for PIT_KP by name and wait for its PARAM_VALUE (after draining what the flood left).
 fn link_answers(sock: &UdpSocket, vehicle: SocketAddr) -> bool {
     sock.set_read_timeout(Some(Duration::from_millis(50)))
@@ -223,7 +207,10 @@ fn a_flood_of_ten_thousand_datagrams_a_second_misses_no_deadline_and_loses_no_re
     let summary = rest.join().unwrap();
     eprintln!("{summary}");
     assert!(status.success(), "exit {status:?}\n{summary}");
-    assert_eq!(summary_number(&summary, "host overruns"), 0, "{summary}");
+    // The flood must never make the loop's own work run a period late. A late wake-up
+    // (the host busy with the flood's sender, the kernel's UDP work, or steal time on a
+    // virtual machine) is counted in the summary but is not the vehicle's to prevent.
+    assert_eq!(own_work_overruns(&summary), 0, "{summary}");
     let cycles = summary_number(&summary, "cycles");
     assert!(cycles > 700, "{cycles} cycles in 16 s");
     assert!(

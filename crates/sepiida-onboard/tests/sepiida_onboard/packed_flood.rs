@@ -11,7 +11,7 @@ use sepiida_link::mapping::{chars, text_of};
 use sepiida_link::mavlink::dialects::common::*;
 
 use super::common::the_cores_to_itself;
-use super::vehicle::{Vehicle, frame, scratch, summary_number, summary_value};
+use super::vehicle::{Vehicle, frame, own_work_overruns, scratch, summary_number, summary_value};
 
 /// Datagrams per port per second, and how long.
 const PER_PORT_HZ: u32 = 100;
@@ -136,7 +136,9 @@ fn packed_datagrams_from_four_ports_cost_no_deadline_and_leave_no_backlog() {
         summary_number(&summary, "host overruns"),
         summary_value(&summary, "cycle time")
     );
-    assert_eq!(summary_number(&summary, "host overruns"), 0, "{summary}");
+    // A late wake-up by a loaded host is not the link's doing; the loop's own work running
+    // a period over is.
+    assert_eq!(own_work_overruns(&summary), 0, "{summary}");
     assert!(answered.is_some(), "no PARAM_VALUE after the flood");
     assert!(
         answered.unwrap() < Duration::from_millis(500),

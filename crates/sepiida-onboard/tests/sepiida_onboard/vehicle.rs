@@ -115,6 +115,16 @@ pub fn summary_value<'a>(summary: &'a str, label: &str) -> &'a str {
         .trim()
 }
 
+/// Host overruns that the loop's own work caused (the summary puts each overrun down to
+/// the loop's work or to the host waking it late; only the first is the link's fault).
+pub fn own_work_overruns(summary: &str) -> u64 {
+    let v = summary_value(summary, "host overruns");
+    v.split_once('(')
+        .and_then(|(_, rest)| rest.split_whitespace().next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("`host overruns` does not say how many were the loop's: {v}"))
+}
+
 /// The first number of a summary line.
 pub fn summary_number(summary: &str, label: &str) -> u64 {
     let v = summary_value(summary, label);
