@@ -246,6 +246,9 @@ fn run_inner(spec: &Spec, member: &Member) -> Result<Outcome, String> {
             let mission =
                 sepiida_fsw::Mission::from_toml_str(&base_text(doc)?, &vehicle, params.values())
                     .map_err(|e| format!("mission: {e}"))?;
+            // The envelope rule of the plant's own loads, applied to the true state once a
+            // control cycle (the scenario members count it at every integrator step).
+            let hydro = vehicle.hydro;
             let mut cfg = SitlConfig::new(vehicle, mission, params);
             cfg.seed = member.seed;
             if let Some(cap) = max_duration_s {
@@ -254,6 +257,7 @@ fn run_inner(spec: &Spec, member: &Member) -> Result<Outcome, String> {
             let mut abort: Option<(String, f64)> = None;
             let mut row = [0.0; crate::spec::SITL_COLUMNS.len()];
             let mut t_end = 0.0;
+            let mut outside_s = 0.0;
             let end = Sitl::new(cfg)
                 .run(|rec, truth| {
                     let s = &truth.state;
@@ -270,6 +274,9 @@ fn run_inner(spec: &Spec, member: &Member) -> Result<Outcome, String> {
                         rec.depth.depth_m,
                     ];
                     acc.push(&row, s[idx::Z]);
+                    if hydro.loads(truth.v1, truth.v3, truth.q).outside_envelope {
+                        outside_s += truth.t_s - t_end;
+                    }
                     t_end = truth.t_s;
                     if abort.is_none() {
                         for e in &rec.events {
@@ -291,7 +298,7 @@ fn run_inner(spec: &Spec, member: &Member) -> Result<Outcome, String> {
                 abort_cause: abort.as_ref().map(|a| a.0.clone()),
                 abort_time_s: abort.map(|a| a.1),
                 max_depth_m: acc.max_depth_m,
-                time_outside_envelope_s: None,
+                time_outside_envelope_s: Some(outside_s),
                 metrics: acc.finish(),
             })
         }

@@ -147,3 +147,50 @@ column = "depth_estimate_m"
     let err = rows[1].outcome.as_ref().unwrap_err();
     assert!(err.contains("params.PIT_KP = 9"), "{err}");
 }
+
+#[test]
+fn a_sitl_member_counts_its_time_outside_the_envelope() {
+    let dir = scratch("sitl-envelope");
+    let mission = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../missions/yo-2-8m.toml"),
+    )
+    .unwrap();
+    std::fs::write(dir.join("yo.toml"), mission).unwrap();
+    // The same 60 s of the yo with the fit's envelope at 4.5°, 6° and 89°. The planned glide
+    // is at α ≈ 4.2° (a tighter envelope fails the mission check); the flown one strays
+    // beyond 4.5° most of the time and beyond 6° in the turns. Only while it starts from
+    // rest, sinking before it glides, is α near 90°.
+    let spec = spec_in(
+        &dir,
+        r#"
+[sweep]
+name = "sitl-envelope"
+method = "grid"
+mission = "yo.toml"
+max_duration_s = 60.0
+[[parameter]]
+key = "vehicle.hydrodynamics.alpha_max_deg"
+values = [4.5, 6.0, 89.0]
+[[metric]]
+name = "deepest"
+kind = "max"
+column = "depth_m"
+"#,
+    );
+    let out = dir.join("results.parquet");
+    run(&spec, Shard::ALL, Some(1), &out, &|_| {}).unwrap();
+    let rows = read_results(&spec, &out).unwrap().rows;
+    let outside: Vec<f64> = rows
+        .iter()
+        .map(|r| {
+            let o = r.outcome.as_ref().unwrap();
+            let t = o.time_outside_envelope_s.expect("a SITL member counts it");
+            assert!((0.0..=o.end_time_s).contains(&t), "{t} of {}", o.end_time_s);
+            t
+        })
+        .collect();
+    eprintln!("outside the envelope: {outside:?} s");
+    assert!(outside[0] > 10.0, "{outside:?}");
+    assert!(outside[1] < outside[0], "{outside:?}");
+    assert!(outside[2] < outside[1] && outside[2] < 1.0, "{outside:?}");
+}
