@@ -11,6 +11,9 @@ True
 >>> run["time_s"][-1]
 200.0
 
+``ident_glider`` fits a glider flight model to Slocum or Seaglider dives (the files
+``sepiida ident glider`` reads, or your own arrays), as the command does.
+
 Inputs are read as the ``sepiida`` command line reads them: ``vehicle`` is a vehicle file
 (the built-in paper vehicle when omitted), ``scenario`` a scenario file or a built-in
 scenario name (the Fig. 15 staircase when omitted); ``vehicle_toml=``/``scenario_toml=``
@@ -31,16 +34,30 @@ from sepiida._sepiida import merge_sweep as _merge_sweep
 from sepiida._sepiida import read_sweep as _read_sweep
 from sepiida._sepiida import simulate as _simulate
 from sepiida._sepiida import sweep as _sweep
+from sepiida._ident import (
+    FLIGHT_COLUMNS,
+    SERIES_UNITS,
+    FittedParameter,
+    GliderFit,
+    glider_predict,
+    ident_glider,
+)
 
 if TYPE_CHECKING:
     import pandas
 
 __all__ = [
+    "FLIGHT_COLUMNS",
+    "FittedParameter",
     "Glide",
+    "GliderFit",
     "Run",
     "RunSummary",
+    "SERIES_UNITS",
     "SweepResult",
     "__version__",
+    "glider_predict",
+    "ident_glider",
     "merge_sweep",
     "read_sweep",
     "scenarios",

@@ -107,3 +107,38 @@ def merge_sweep(
     base_dir: Optional[_Path] = None,
 ) -> int: ...
 def shard_ranges(members: int, count: int) -> List[Tuple[int, int]]: ...
+
+_Series = Tuple[str, List[npt.NDArray[np.float64]]]
+
+def ident_glider(
+    files: Optional[List[_Path]] = None,
+    series: Optional[List[_Series]] = None,
+    *,
+    family: Optional[str] = None,
+    model: str = "steady",
+    free: Optional[List[str]] = None,
+    fix: List[Tuple[str, float]] = ...,
+    start: List[Tuple[str, float]] = ...,
+    bounds: List[Tuple[str, float, float]] = ...,
+    depth: Tuple[float, float] = (5.0, ...),
+    score_depth: Optional[Tuple[float, float]] = None,
+    min_pitch_deg: float = 0.0,
+    pump_guard_s: float = 0.0,
+    split: Optional[float] = None,
+    fit_half: Optional[str] = None,
+    added_mass: Tuple[float, float] = (0.2, 0.92),
+    momentum: bool = False,
+    rho0: Optional[float] = None,
+    cache: Optional[_Path] = None,
+    max_gap_s: float = 60.0,
+) -> Dict[str, object]: ...
+def predict_glider_w(
+    series: _Series,
+    *,
+    family: str,
+    parameters: List[Tuple[str, float]] = ...,
+    model: str = "steady",
+    added_mass: Tuple[float, float] = (0.2, 0.92),
+    momentum: bool = False,
+    rho0: Optional[float] = None,
+) -> Dict[str, npt.NDArray[np.float64]]: ...

@@ -11,6 +11,7 @@
 //! invalid input is `ValueError`, an unreadable file `OSError`, a run that fails
 //! `RuntimeError`.
 
+mod ident;
 mod sweep;
 
 use std::fs;
@@ -364,6 +365,8 @@ fn _sepiida(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sweep::merge_sweep, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::read_sweep, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::shard_ranges, m)?)?;
+    m.add_function(wrap_pyfunction!(ident::ident_glider, m)?)?;
+    m.add_function(wrap_pyfunction!(ident::predict_glider_w, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -1,7 +1,9 @@
 //! System identification for Sepiida: fit model parameters to logged time series.
 //!
-//! No I/O: models take numbers, fits return numbers. The `sepiida ident` command reads the
-//! files, prints the tables and writes the plots.
+//! No I/O in the models and fits: they take numbers and return numbers. The one exception is
+//! [`glider::files`], which reads Slocum and Seaglider dives into series for the `sepiida
+//! ident glider` command and the Python package; the command prints the tables and writes
+//! the plots.
 //!
 //! - [`mod@fit`]: bounded, weighted Levenberg–Marquardt over any [`ResidualModel`], and the
 //!   uncertainty report at the optimum: standard errors σ²(JᵀJ)⁻¹, the correlation matrix,

@@ -2,23 +2,21 @@
 //! (steady or dynamic) to Slocum or Seaglider dives and reports the parameters with their
 //! uncertainty, the fit and held-out residuals, plots and the series.
 
-mod load;
 mod report;
 mod vehicle;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::time::Instant;
 
-use anyhow::{Context, anyhow, bail};
+use anyhow::{anyhow, bail};
 use clap::{Args, Subcommand, ValueEnum};
+use sepiida_ident::glider::files::{self as load, Source};
 use sepiida_ident::glider::{
-    Family, GliderConfig, GliderModel, ModelKind, ParamId, Selection, default_parameters,
+    Family, GliderFitError, GliderFitSettings, ModelKind, ParamId, SettingError, fit_glider,
+    parameter_named,
 };
-use sepiida_ident::{FitOptions, Parameter, fit};
 
 use crate::failure::{Classify, Failure};
-use load::Source;
 
 /// Arguments of `sepiida ident`.
 #[derive(Debug, Args)]
@@ -173,7 +171,11 @@ fn parse_window(option: &str, text: &str) -> anyhow::Result<(f64, f64)> {
 }
 
 /// "NAME=VALUE" into (parameter, value).
-fn parse_assignment(option: &str, text: &str, family: &Family) -> anyhow::Result<(ParamId, f64)> {
+fn parse_assignment(
+    option: &'static str,
+    text: &str,
+    family: &Family,
+) -> anyhow::Result<(ParamId, f64)> {
     let (name, value) = text
         .split_once('=')
         .ok_or_else(|| anyhow!("{option} {text:?}: expected NAME=VALUE, e.g. ah=3.8"))?;
@@ -187,43 +189,44 @@ fn parse_assignment(option: &str, text: &str, family: &Family) -> anyhow::Result
     Ok((id, v))
 }
 
-fn parse_name(option: &str, name: &str, family: &Family) -> anyhow::Result<ParamId> {
-    let allowed = || {
-        family
-            .parameter_ids()
-            .iter()
-            .map(|p| p.name())
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
-    let id = ParamId::parse(name).ok_or_else(|| {
-        anyhow!(
-            "{option}: unknown parameter {name:?}; allowed: {}",
-            allowed()
-        )
-    })?;
-    if !family.parameter_ids().contains(&id) {
-        bail!(
-            "{option}: {} is not a parameter of the {} model; allowed: {}",
-            id.name(),
-            family.name(),
-            allowed()
-        );
+/// A parameter name given to `option` (`--free`, `--fix`, …), resolved for `family`.
+fn parse_name(option: &'static str, name: &str, family: &Family) -> anyhow::Result<ParamId> {
+    parameter_named(option.trim_start_matches('-'), name, family).map_err(|e| anyhow!(cli(&e)))
+}
+
+/// A setting's error as the command line words it: the setting as its option (`--min-pitch-deg
+/// 120: allowed range 0..90`).
+fn cli(e: &SettingError) -> String {
+    let option = format!("--{}", e.setting.replace('_', "-"));
+    match &e.value {
+        Some(v) => format!("{option} {v}: {}", e.why),
+        None => format!("{option}: {}", e.why),
     }
-    Ok(id)
 }
 
-/// The command line's changes to the parameter list, checked before any file is read.
-#[derive(Debug, Default)]
-struct Overrides {
-    free: Option<Vec<ParamId>>,
-    fix: Vec<(ParamId, f64)>,
-    start: Vec<(ParamId, f64)>,
-    bound: Vec<(ParamId, f64, f64)>,
+/// A fit's error as the command line words it, and whether the input is at fault.
+fn fit_failure(e: GliderFitError) -> Failure {
+    let bad = e.is_bad_input();
+    let message = match &e {
+        GliderFitError::Setting(s) => cli(s),
+        other => other.to_string(),
+    };
+    if bad {
+        Failure::BadInput(anyhow!(message))
+    } else {
+        Failure::Run(anyhow!(message))
+    }
 }
 
-fn overrides(args: &GliderArgs, family: &Family) -> anyhow::Result<Overrides> {
-    let mut o = Overrides::default();
+/// The command line's choices as the library's settings, checked before any file is read.
+fn settings(args: &GliderArgs, family: &Family) -> anyhow::Result<GliderFitSettings> {
+    let mut o = GliderFitSettings {
+        model: match args.model {
+            ModelArg::Steady => ModelKind::Steady,
+            ModelArg::Dynamic => ModelKind::Dynamic,
+        },
+        ..GliderFitSettings::default()
+    };
     if let Some(free) = &args.free {
         let mut chosen = Vec::new();
         for name in free {
@@ -245,78 +248,30 @@ fn overrides(args: &GliderArgs, family: &Family) -> anyhow::Result<Overrides> {
         let (lo, hi) = parse_window("--bound", range)?;
         o.bound.push((id, lo, hi));
     }
-    if let Some(free) = &o.free
-        && free.iter().all(|id| o.fix.iter().any(|(f, _)| f == id))
-    {
-        bail!("--free: no free parameter left (name at least one that --fix does not fix)");
-    }
+    o.depth = parse_window("--depth", &args.depth)?;
+    o.score_depth = match &args.score_depth {
+        Some(s) => Some(parse_window("--score-depth", s)?),
+        None => None,
+    };
+    o.min_pitch_deg = args.min_pitch_deg;
+    o.pump_guard_s = args.pump_guard_s;
+    o.max_gap_s = args.max_gap_s;
+    o.split = args.split;
+    o.fit_half = args.fit_half.map(|h| match h {
+        Half::First => sepiida_ident::glider::Half::First,
+        Half::Second => sepiida_ident::glider::Half::Second,
+    });
+    o.added_mass = match args.added_mass.as_slice() {
+        [k1, k2] => (*k1, *k2),
+        other => bail!(
+            "--added-mass: expected two numbers K1,K2 (e.g. 0.2,0.92), got {}",
+            other.len()
+        ),
+    };
+    o.momentum = args.momentum;
+    o.rho0 = args.rho0;
+    o.validate(family).map_err(|e| anyhow!(cli(&e)))?;
     Ok(o)
-}
-
-/// The parameter list: defaults for the family, the basestation's values for a Seaglider,
-/// then the command line. Returns it with the parameters whose start the user gave.
-fn parameters(
-    o: &Overrides,
-    family: &Family,
-    loaded: &load::Loaded,
-) -> anyhow::Result<(Vec<Parameter>, Vec<ParamId>)> {
-    let ids = family.parameter_ids();
-    let mut params = default_parameters(family);
-    let idx = |id: ParamId| ids.iter().position(|&x| x == id).expect("family parameter");
-    match loaded.source {
-        Source::Slocum => {
-            // gliderflight's volume for a 60-litre Slocum: the mass is fitted against it.
-            params[idx(ParamId::VolumeM3)].value = 60.0 / 1024.0;
-        }
-        Source::Seaglider => {
-            let b = &loaded.basestation[0];
-            let m = &b.model;
-            for (id, v) in [
-                (ParamId::MassKg, Some(m.mass_kg)),
-                (ParamId::HdA, Some(m.hd_a)),
-                (ParamId::HdB, Some(m.hd_b)),
-                (ParamId::HdC, Some(m.hd_c)),
-                (ParamId::CompressPerPa, Some(m.abs_compress_per_pa)),
-                (ParamId::ExpanPerK, Some(m.therm_expan_per_k)),
-                (ParamId::VolumeM3, b.volume0_m3),
-            ] {
-                if let Some(v) = v.filter(|v| v.is_finite()) {
-                    let p = &mut params[idx(id)];
-                    p.value = v.clamp(p.lower, p.upper);
-                }
-            }
-            params[idx(ParamId::MassKg)].free = false;
-            params[idx(ParamId::VolumeM3)].free = true;
-        }
-    }
-    if let Some(free) = &o.free {
-        for (p, id) in params.iter_mut().zip(ids) {
-            p.free = free.contains(id);
-        }
-    }
-    let mut explicit_start = Vec::new();
-    for &(id, v) in &o.fix {
-        let p = &mut params[idx(id)];
-        p.free = false;
-        p.value = v;
-        explicit_start.push(id);
-    }
-    for &(id, v) in &o.start {
-        params[idx(id)].value = v;
-        explicit_start.push(id);
-    }
-    for &(id, lo, hi) in &o.bound {
-        let p = &mut params[idx(id)];
-        p.lower = lo;
-        p.upper = hi;
-    }
-    for p in &params {
-        p.validate().context("the parameters")?;
-    }
-    if !params.iter().any(|p| p.free) {
-        bail!("--free: no free parameter left (name at least one)");
-    }
-    Ok((params, explicit_start))
 }
 
 fn glider(args: GliderArgs) -> Result<ExitCode, Failure> {
@@ -326,182 +281,30 @@ fn glider(args: GliderArgs) -> Result<ExitCode, Failure> {
         Source::Slocum => Family::slocum(),
         Source::Seaglider => Family::seaglider(),
     };
-    let changes = overrides(&args, &family).bad_input()?;
-    let (dmin, dmax) = parse_window("--depth", &args.depth).bad_input()?;
-    let (smin, smax) = match &args.score_depth {
-        Some(s) => parse_window("--score-depth", s).bad_input()?,
-        None => (dmin, dmax),
-    };
-    if !(0.0..=90.0).contains(&args.min_pitch_deg) {
-        return Err(anyhow!(
-            "--min-pitch-deg {}: allowed range 0..90",
-            args.min_pitch_deg
-        ))
-        .bad_input();
-    }
-    if !(args.pump_guard_s >= 0.0 && args.pump_guard_s.is_finite()) {
-        return Err(anyhow!(
-            "--pump-guard-s {}: must be a number ≥ 0",
-            args.pump_guard_s
-        ))
-        .bad_input();
-    }
-    if !(args.max_gap_s > 0.0 && args.max_gap_s.is_finite()) {
-        return Err(anyhow!("--max-gap-s {}: must be > 0", args.max_gap_s)).bad_input();
-    }
-    let split = match (args.split, args.fit_half) {
-        (None, None) => None,
-        (Some(f), _) if !(f > 0.0 && f < 1.0) => {
-            return Err(anyhow!("--split {f}: allowed range (0, 1), e.g. 0.5")).bad_input();
-        }
-        (f, half) => Some((f.unwrap_or(0.5), half.unwrap_or(Half::First))),
-    };
-    let (k1, k2) = match args.added_mass.as_slice() {
-        [k1, k2] => (*k1, *k2),
-        other => {
-            return Err(anyhow!(
-                "--added-mass: expected two numbers K1,K2 (e.g. 0.2,0.92), got {}",
-                other.len()
-            ))
-            .bad_input();
-        }
-    };
-    if let Some(r) = args.rho0
-        && !(900.0..=1100.0).contains(&r)
-    {
-        return Err(anyhow!("--rho0 {r}: allowed range 900..1100 kg/m³")).bad_input();
-    }
-
-    let loaded = load::load(&args.files, args.cache.as_deref(), args.max_gap_s).bad_input()?;
-    let kind = match args.model {
-        ModelArg::Steady => ModelKind::Steady,
-        ModelArg::Dynamic => ModelKind::Dynamic,
-    };
-    let mut config = match loaded.source {
-        Source::Slocum => GliderConfig::slocum(kind),
-        Source::Seaglider => {
-            let b = &loaded.basestation[0];
-            let mut c = GliderConfig::seaglider(kind);
-            c.family = Family::Seaglider {
-                length_m: b.length_m.unwrap_or(1.8),
-                hd_s: b.model.hd_s,
-            };
-            c.rho0_kg_m3 = b.model.rho0_kg_m3;
-            c.temperature_ref_c = b.model.temp_ref_c;
-            c
-        }
-    };
-    if let Some(r) = args.rho0 {
-        config.rho0_kg_m3 = r;
-    }
-    config.added_mass_axial = k1;
-    config.added_mass_normal = k2;
-    config.momentum_form = args.momentum;
-    let (mut params, explicit) = parameters(&changes, &config.family, &loaded).bad_input()?;
-
-    let mut model = GliderModel::new(&loaded.series, config.clone()).bad_input()?;
-    let fit_selection = Selection {
-        depth_min_m: dmin,
-        depth_max_m: dmax,
-        min_abs_pitch_rad: args.min_pitch_deg.to_radians(),
-        pump_guard_s: args.pump_guard_s,
-        ..Selection::default()
-    };
-    let score_selection = Selection {
-        depth_min_m: smin,
-        depth_max_m: smax,
-        ..Selection::default()
-    };
-    let fit_flags_all = model.select(&fit_selection);
-    let score_flags_all = model.select(&score_selection);
-    // With a split, the cut is placed in the scored samples (so that every model is scored on
-    // the same held-out samples whatever its fit mask), and the fit takes its own selection
-    // on the other side of the cut.
-    let (fit_flags, score_flags, cut_time) = match split {
-        None => (fit_flags_all.clone(), fit_flags_all.clone(), None),
-        Some((fraction, half)) => {
-            let (first, second) = model.split(&score_flags_all, fraction);
-            let cut = (0..model.series_count())
-                .flat_map(|s| {
-                    let t = model.time_s(s).to_vec();
-                    second[s]
-                        .iter()
-                        .enumerate()
-                        .filter(|(_, f)| **f)
-                        .map(move |(i, _)| t[i])
-                        .collect::<Vec<_>>()
-                })
-                .fold(f64::INFINITY, f64::min);
-            let fit: Vec<Vec<bool>> = (0..model.series_count())
-                .map(|s| {
-                    let t = model.time_s(s);
-                    fit_flags_all[s]
-                        .iter()
-                        .zip(t)
-                        .map(|(&f, &t)| f && ((t < cut) == (half == Half::First)))
-                        .collect()
-                })
-                .collect();
-            let score = if half == Half::First { second } else { first };
-            (fit, score, Some(cut))
-        }
-    };
-    model
-        .set_samples(&fit_flags)
-        .context("the fitted samples")
-        .bad_input()?;
-    // Start values of mass or volume from the data, unless the user or the basestation gave one.
-    let mut values: Vec<f64> = params.iter().map(|p| p.value).collect();
-    let is_free = |id: ParamId| {
-        config
-            .family
-            .parameter_ids()
-            .iter()
-            .position(|&x| x == id)
-            .is_some_and(|j| params[j].free && !explicit.contains(&id))
-    };
-    let (mass_free, volume_free) = (is_free(ParamId::MassKg), is_free(ParamId::VolumeM3));
-    let basestation_volume = loaded
-        .basestation
-        .first()
-        .is_some_and(|b| b.volume0_m3.is_some());
-    if mass_free || (volume_free && !basestation_volume) {
-        model.neutral_start(&mut values, mass_free, volume_free && !basestation_volume);
-    }
-    for (p, v) in params.iter_mut().zip(&values) {
-        p.value = v.clamp(p.lower, p.upper);
-    }
-
-    let started = Instant::now();
-    let fitted = fit(&mut model, &params, None, &FitOptions::default())
-        .context("the fit")
-        .run_failed()?;
-    let fit_seconds = started.elapsed().as_secs_f64();
-    let predictions = model
-        .predict(&fitted.values())
-        .context("the fitted model")
-        .run_failed()?;
-    let fit_stats = model.stats(&predictions, &fit_flags);
-    let score_stats = model.stats(&predictions, &score_flags);
+    let settings = settings(&args, &family).bad_input()?;
+    let loaded = load::load(&args.files, args.cache.as_deref(), settings.max_gap_s).bad_input()?;
+    let fitted = fit_glider(&loaded.series, &loaded.glider(), &settings).map_err(fit_failure)?;
 
     let out = args
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("out/ident"));
+    let (dmin, dmax) = settings.depth;
+    let (smin, smax) = settings.score_depth.unwrap_or(settings.depth);
     let run = report::Run {
         args: &args,
         loaded: &loaded,
-        config: &config,
-        model: &model,
-        fitted: &fitted,
-        predictions: &predictions,
-        fit_flags: &fit_flags,
-        score_flags: &score_flags,
-        fit_stats,
-        score_stats,
-        held_out: split.is_some(),
-        cut_time,
-        fit_seconds,
+        config: &fitted.config,
+        model: &fitted.model,
+        fitted: &fitted.report,
+        predictions: &fitted.predictions,
+        fit_flags: &fitted.fit_flags,
+        score_flags: &fitted.score_flags,
+        fit_stats: fitted.fit_stats,
+        score_stats: fitted.score_stats,
+        held_out: fitted.held_out,
+        cut_time: fitted.cut_time_s,
+        fit_seconds: fitted.fit_seconds,
         dmin,
         dmax,
         smin,

@@ -16,17 +16,27 @@
 //!   body axis and k2·m across it, in Earth-frame velocities (u, w), integrated with RK4 over
 //!   the whole series (inputs linear between samples), starting from the steady glide at the
 //!   first sample; at the surface the velocity relaxes to zero.
+//!
+//! [`fit_glider`] runs a whole fit from the user's [`GliderFitSettings`], as the command line
+//! and the Python package do; [`files`] reads Slocum and Seaglider files into series (the
+//! crate's only I/O).
 
 #![allow(clippy::too_many_arguments)]
 
+pub mod files;
 mod hydro;
 pub mod model;
 pub mod params;
 pub mod series;
+pub mod workflow;
 
 pub use model::{GliderConfig, GliderModel, ModelKind, Prediction, Selection, Stats};
 pub use params::{Family, ParamId, default_parameters, wing_lift_slope};
 pub use series::{FlightSeries, central_derivative};
+pub use workflow::{
+    BasestationValues, Glider, GliderFit, GliderFitError, GliderFitSettings, Half, SettingError,
+    fit_glider, parameter_named, predict_glider,
+};
 
 use thiserror::Error;
 

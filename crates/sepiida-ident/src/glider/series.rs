@@ -48,14 +48,7 @@ impl FlightSeries {
     /// series, the field, the sample and the allowed range.
     pub fn validate(&self) -> Result<(), GliderError> {
         let n = self.len();
-        for (field, col) in self.columns() {
-            if col.len() != n {
-                return Err(GliderError::Series {
-                    series: self.name.clone(),
-                    why: format!("{field} has {} samples, time_s has {n}", col.len()),
-                });
-            }
-        }
+        self.check_lengths()?;
         if n < 3 {
             return Err(GliderError::Series {
                 series: self.name.clone(),
@@ -95,7 +88,37 @@ impl FlightSeries {
         Ok(())
     }
 
-    /// The series without the samples where any field is NaN, and how many were dropped.
+    /// Checks that every field has one value per time sample; the error names the series and
+    /// the field.
+    pub fn check_lengths(&self) -> Result<(), GliderError> {
+        let n = self.len();
+        for (field, col) in self.columns() {
+            if col.len() != n {
+                return Err(GliderError::Series {
+                    series: self.name.clone(),
+                    why: format!("{field} has {} samples, time_s has {n}", col.len()),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// What a fit can use of a logged series: the samples with every field present (how many
+    /// were dropped is returned beside), cut at gaps longer than `max_gap_s`, pieces of fewer
+    /// than 3 samples left out. Fails only when the fields differ in length.
+    pub fn usable_pieces(&self, max_gap_s: f64) -> Result<(Vec<FlightSeries>, usize), GliderError> {
+        self.check_lengths()?;
+        let (clean, dropped) = self.without_missing();
+        let pieces = clean
+            .split_at_gaps(max_gap_s)
+            .into_iter()
+            .filter(|s| s.len() >= 3)
+            .collect();
+        Ok((pieces, dropped))
+    }
+
+    /// The series without the samples where any field is NaN, and how many were dropped
+    /// (the fields must have equal lengths: [`check_lengths`](Self::check_lengths)).
     pub fn without_missing(&self) -> (FlightSeries, usize) {
         let keep: Vec<bool> = (0..self.len())
             .map(|i| self.columns().iter().all(|(_, c)| c[i].is_finite()))

@@ -1,13 +1,68 @@
 //! Reading the dives: Slocum flight/science pairs and Seaglider basestation files, into the
-//! identification's `FlightSeries`, with what the basestation stored about its own model.
+//! identification's [`FlightSeries`], with what the basestation stored about its own model.
+//!
+//! The one module of the crate that reads files (through `sepiida-formats`); the models and
+//! the fit take numbers only. `sepiida ident glider` and `sepiida.ident_glider` both read
+//! their files here.
 
+use std::error::Error as StdError;
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, anyhow, bail};
-use sepiida_formats::FlightRecord;
 use sepiida_formats::seaglider::{BasestationFlightModel, SeagliderDive};
 use sepiida_formats::slocum::FileKind;
-use sepiida_ident::glider::FlightSeries;
+use sepiida_formats::{FlightRecord, FormatError};
+use thiserror::Error;
+
+use super::FlightSeries;
+use super::workflow::{BasestationValues, Glider};
+
+/// Files that cannot be read as glider dives; the message names the file.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("{message}")]
+pub struct LoadError {
+    /// What is wrong, with the file's name (and its causes, joined by ": ").
+    pub message: String,
+    /// Whether a file is missing or the system could not read it (rather than its contents
+    /// being wrong).
+    pub unreadable: bool,
+}
+
+impl LoadError {
+    fn invalid(message: String) -> Self {
+        Self {
+            message,
+            unreadable: false,
+        }
+    }
+
+    fn missing(message: String) -> Self {
+        Self {
+            message,
+            unreadable: true,
+        }
+    }
+
+    /// `context: error: its source: …`, as a chain of causes reads in one line.
+    fn reading(context: String, e: &FormatError) -> Self {
+        let mut message = context;
+        let mut cause: Option<&dyn StdError> = Some(e);
+        while let Some(c) = cause {
+            message.push_str(": ");
+            message.push_str(&c.to_string());
+            cause = c.source();
+        }
+        Self {
+            message,
+            unreadable: matches!(e, FormatError::Io { .. }),
+        }
+    }
+}
+
+macro_rules! bail {
+    ($($arg:tt)*) => {
+        return Err(LoadError::invalid(format!($($arg)*)))
+    };
+}
 
 /// Which kind of glider the files come from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -37,7 +92,27 @@ pub struct Basestation {
     pub vert_speed_m_s: Vec<f64>,
 }
 
-/// The dives read from the command line's files.
+impl Basestation {
+    /// The basestation's values as the fit takes them.
+    pub fn values(&self) -> BasestationValues {
+        let m = &self.model;
+        BasestationValues {
+            mass_kg: m.mass_kg,
+            hd_a: m.hd_a,
+            hd_b: m.hd_b,
+            hd_c: m.hd_c,
+            hd_s: m.hd_s,
+            compress_per_pa: m.abs_compress_per_pa,
+            expan_per_k: m.therm_expan_per_k,
+            rho0_kg_m3: m.rho0_kg_m3,
+            temperature_ref_c: m.temp_ref_c,
+            volume0_m3: self.volume0_m3,
+            length_m: self.length_m,
+        }
+    }
+}
+
+/// The dives read from a set of files.
 #[derive(Debug)]
 pub struct Loaded {
     /// Which glider.
@@ -52,6 +127,18 @@ pub struct Loaded {
     pub dropped: Vec<usize>,
     /// Seaglider only: what the basestation stored, one entry per series (from its file).
     pub basestation: Vec<Basestation>,
+}
+
+impl Loaded {
+    /// The glider, with the basestation's values of the first Seaglider file.
+    pub fn glider(&self) -> Glider {
+        match self.source {
+            Source::Slocum => Glider::Slocum,
+            Source::Seaglider => {
+                Glider::Seaglider(self.basestation.first().map(Basestation::values))
+            }
+        }
+    }
 }
 
 /// The partner extension of a Slocum file kind (flight ↔ science), in the same letter
@@ -89,7 +176,7 @@ fn extension(p: &Path) -> String {
 /// Reads every file: Slocum files are paired by stem (give either one of a pair, or both;
 /// the missing partner is looked for beside it), Seaglider files one by one. `cache` is the
 /// Slocum `.cac` folder (default: `cac/` beside the first file, else the file's folder).
-pub fn load(files: &[PathBuf], cache: Option<&Path>, max_gap_s: f64) -> anyhow::Result<Loaded> {
+pub fn load(files: &[PathBuf], cache: Option<&Path>, max_gap_s: f64) -> Result<Loaded, LoadError> {
     match source_of(files)? {
         Source::Seaglider => load_seaglider(files, max_gap_s),
         Source::Slocum => load_slocum(files, cache, max_gap_s),
@@ -97,7 +184,7 @@ pub fn load(files: &[PathBuf], cache: Option<&Path>, max_gap_s: f64) -> anyhow::
 }
 
 /// Which glider the files come from, by their extensions (all must agree).
-pub fn source_of(files: &[PathBuf]) -> anyhow::Result<Source> {
+pub fn source_of(files: &[PathBuf]) -> Result<Source, LoadError> {
     if files.is_empty() {
         bail!("no input file: give Slocum .dbd/.ebd files or Seaglider p*.nc files");
     }
@@ -123,7 +210,11 @@ pub fn source_of(files: &[PathBuf]) -> anyhow::Result<Source> {
 }
 
 /// Converts a record to a series: drops incomplete samples, cuts at gaps.
-fn to_series(record: &FlightRecord, name: &str, max_gap_s: f64) -> (Vec<FlightSeries>, usize) {
+fn to_series(
+    record: &FlightRecord,
+    name: &str,
+    max_gap_s: f64,
+) -> Result<(Vec<FlightSeries>, usize), LoadError> {
     let full = FlightSeries {
         name: name.to_string(),
         time_s: record.time_s.clone(),
@@ -133,27 +224,26 @@ fn to_series(record: &FlightRecord, name: &str, max_gap_s: f64) -> (Vec<FlightSe
         temperature_c: record.temperature_c.clone(),
         density_kg_m3: record.density_kg_m3.clone(),
     };
-    let (clean, dropped) = full.without_missing();
-    let pieces = clean
-        .split_at_gaps(max_gap_s)
-        .into_iter()
-        .filter(|s| s.len() >= 3)
-        .collect();
-    (pieces, dropped)
+    full.usable_pieces(max_gap_s)
+        .map_err(|e| LoadError::invalid(e.to_string()))
 }
 
-fn load_slocum(files: &[PathBuf], cache: Option<&Path>, max_gap_s: f64) -> anyhow::Result<Loaded> {
+fn load_slocum(
+    files: &[PathBuf],
+    cache: Option<&Path>,
+    max_gap_s: f64,
+) -> Result<Loaded, LoadError> {
     // Pairs by stem, in the order first named.
     let mut pairs: Vec<(PathBuf, PathBuf)> = Vec::new();
     for f in files {
         let ext = extension(f);
         let kind = FileKind::from_extension(&ext).expect("checked by the caller");
-        let partner_ext = partner_extension(&ext).ok_or_else(|| {
-            anyhow!(
+        let Some(partner_ext) = partner_extension(&ext) else {
+            bail!(
                 "{}: a .{ext} file has no science/flight partner kind",
                 f.display()
-            )
-        })?;
+            );
+        };
         let partner = f.with_extension(&partner_ext);
         let (flight, science) = if kind.is_science() {
             (partner, f.clone())
@@ -165,10 +255,10 @@ fn load_slocum(files: &[PathBuf], cache: Option<&Path>, max_gap_s: f64) -> anyho
         }
         for (p, what) in [(&flight, "flight-computer"), (&science, "science-computer")] {
             if !p.exists() {
-                bail!(
+                return Err(LoadError::missing(format!(
                     "{}: the {what} file of this pair is missing (a Slocum fit needs the flight file for pitch and buoyancy and the science file for the CTD, with the same name)",
                     p.display()
-                );
+                )));
             }
         }
         pairs.push((flight, science));
@@ -199,16 +289,19 @@ fn load_slocum(files: &[PathBuf], cache: Option<&Path>, max_gap_s: f64) -> anyho
             std::slice::from_ref(science),
             &cache_dir,
         )
-        .with_context(|| {
-            format!(
-                "reading {} + {} (sensor-list caches from {})",
-                flight.display(),
-                science.display(),
-                cache_dir.display()
+        .map_err(|e| {
+            LoadError::reading(
+                format!(
+                    "reading {} + {} (sensor-list caches from {})",
+                    flight.display(),
+                    science.display(),
+                    cache_dir.display()
+                ),
+                &e,
             )
         })?;
         let label = stem(flight);
-        let (pieces, dropped) = to_series(&record, &label, max_gap_s);
+        let (pieces, dropped) = to_series(&record, &label, max_gap_s)?;
         if pieces.is_empty() {
             bail!(
                 "{} + {}: no usable samples (need time, pressure, pitch, buoyancy, temperature and density together in at least 3 CTD samples; {} of {} lack one)",
@@ -234,7 +327,7 @@ fn stem(p: &Path) -> String {
         .unwrap_or_else(|| p.display().to_string())
 }
 
-fn load_seaglider(files: &[PathBuf], max_gap_s: f64) -> anyhow::Result<Loaded> {
+fn load_seaglider(files: &[PathBuf], max_gap_s: f64) -> Result<Loaded, LoadError> {
     let mut loaded = Loaded {
         source: Source::Seaglider,
         series: Vec::new(),
@@ -244,12 +337,15 @@ fn load_seaglider(files: &[PathBuf], max_gap_s: f64) -> anyhow::Result<Loaded> {
         basestation: Vec::new(),
     };
     for (k, f) in files.iter().enumerate() {
-        let dive = SeagliderDive::open(f).with_context(|| format!("reading {}", f.display()))?;
-        let record = FlightRecord::from_seaglider(&dive)
-            .with_context(|| format!("reading {}", f.display()))?;
-        let model = dive
-            .flight_model()
-            .with_context(|| format!("{}: the basestation's flight-model values", f.display()))?;
+        let reading = |e: FormatError| LoadError::reading(format!("reading {}", f.display()), &e);
+        let dive = SeagliderDive::open(f).map_err(reading)?;
+        let record = FlightRecord::from_seaglider(&dive).map_err(reading)?;
+        let model = dive.flight_model().map_err(|e| {
+            LoadError::reading(
+                format!("{}: the basestation's flight-model values", f.display()),
+                &e,
+            )
+        })?;
         let log = |n: &str| dive.scalar(n).ok();
         let volume0_m3 = match (log("log_C_VBD"), log("log_VBD_MIN"), log("log_VBD_CNV")) {
             (Some(c), Some(min), Some(cnv)) => {
@@ -258,7 +354,7 @@ fn load_seaglider(files: &[PathBuf], max_gap_s: f64) -> anyhow::Result<Loaded> {
             _ => None,
         };
         let label = stem(f);
-        let (pieces, dropped) = to_series(&record, &label, max_gap_s);
+        let (pieces, dropped) = to_series(&record, &label, max_gap_s)?;
         if pieces.is_empty() {
             bail!(
                 "{}: no usable samples (need pressure, pitch, VBD, temperature and density together in at least 3 CTD samples)",
