@@ -29,39 +29,21 @@ from conftest import run_cli
 # ---- a synthetic dive -------------------------------------------------------------------
 
 #: What the synthetic glider is: a Slocum with its default geometry, these two fitted.
-TRUTH = {"cd0": 0.22, "mass_kg": 60.05}
+TRUTH = {"cd0": 0.22, "mass_kg": 60.02}
 RHO0_G = 1024.0 * 9.81  # the Slocum measurement convention: w = −dP/dt / (ρ0 g)
 
 
 def density(z):
-    return 1023.0 + 0.06 * np.clip(z, 0.0, 200.0)
+    return 1024.0 + 0.02 * np.clip(z, 0.0, 200.0)
 
 
 def temperature(z):
     return 16.0 - 0.05 * np.clip(z, 0.0, 200.0)
 
 
-def dive_inputs():
-    """Four 500 s legs, 4 s samples: pitch ±22°..30° and buoyancy ±200 cm³, reached through
-    cosine ramps (20 s pitch, 40 s pump) from the previous leg's values; the record starts
-    and ends in steady flight (so that the one-sided differences at its ends measure w)."""
-    t = np.arange(0.0, 2000.0, 4.0)
-    legs = [(-22.0, -2e-4), (26.0, 2e-4), (-30.0, -2e-4), (22.0, 2e-4)]
-    pitch = np.empty_like(t)
-    dv = np.empty_like(t)
-    prev = legs[0]
-    for k, (p_to, v_to) in enumerate(legs):
-        on = (t >= 500.0 * k) & (t < 500.0 * (k + 1))
-        s = t[on] - 500.0 * k
-        ramp = lambda x: 0.5 - 0.5 * np.cos(np.pi * np.clip(x, 0.0, 1.0))  # noqa: E731
-        pitch[on] = np.radians(prev[0] + (p_to - prev[0]) * ramp(s / 20.0))
-        dv[on] = prev[1] + (v_to - prev[1]) * ramp(s / 40.0)
-        prev = (p_to, v_to)
-    return t, pitch, dv
-
-
 def series_at(t, pitch, dv, z, pressure_z=None):
-    pz = z if pressure_z is None else pressure_z
+    # Held within −5..200 m: a trial leg overshoots before it is cut at its turning depth.
+    pz = np.clip(z if pressure_z is None else pressure_z, -5.0, 200.0)
     return {
         "time_s": t,
         "pressure_pa": RHO0_G * pz,
@@ -72,46 +54,79 @@ def series_at(t, pitch, dv, z, pressure_z=None):
     }
 
 
-def synthetic_dive(noise_m_s: float, seed: int):
-    """The depth record the model itself flies (a Picard iteration of the leapfrog whose
-    central differences are the modelled w), then white noise on the measured w: the
-    pressure record changed so that its central differences carry it. Density and
-    temperature follow the true depth."""
-    t, pitch, dv = dive_inputs()
-    z = np.full_like(t, 10.0)
-    for _ in range(200):
+def flown_depth(t, pitch, dv, z0):
+    """The depth record the model itself flies from depth z0: the leapfrog whose central
+    differences are the modelled w, iterated (Picard) because density, temperature and
+    pressure depend on the depth, until no depth moves by more than 0.1 nm."""
+    z = np.full_like(t, z0)
+    for _ in range(300):
         w = sepiida.glider_predict(
             series_at(t, pitch, dv, z), family="slocum", parameters=TRUTH
         )["w_model_m_s"]
         new = np.empty_like(z)
-        new[0] = 10.0
-        new[1] = new[0] - (t[1] - t[0]) * 0.5 * (w[0] + w[1])
+        new[0] = z0
+        new[1] = z0 - (t[1] - t[0]) * 0.5 * (w[0] + w[1])
         for i in range(1, len(t) - 1):
             new[i + 1] = new[i - 1] - (t[i + 1] - t[i - 1]) * w[i]
         moved = np.max(np.abs(new - z))
         z = new
         if moved < 1e-10:
-            break
-    else:
-        raise AssertionError(f"the synthetic depth did not settle (last change {moved} m)")
+            return z
+    raise AssertionError(f"the synthetic depth did not settle (last change {moved} m)")
+
+
+def synthetic_dive(noise_m_s: float, seed: int):
+    """A yo between 3 m and 60 m flown by the model itself, 4 s samples: each leg holds its
+    pitch (22°, 30°, 26°, 22°) and buoyancy ±200 cm³, reached through cosine ramps (20 s
+    pitch, 40 s pump) from the last leg's, until the depth passes the leg's turning depth.
+    The record starts and ends above 5 m, outside the fitted depth window, where the one-sided
+    differences at its ends would not measure the model's w.
+
+    Then white noise on the measured w: the pressure record changed so that its central
+    differences carry it (density and temperature stay those of the flown depth)."""
+    pitches = [22.0, 30.0, 26.0, 22.0]
+    t: list = []
+    pitch: list = []
+    dv: list = []
+    prev = (-pitches[0], -2e-4)
+    ramp = lambda x: 0.5 - 0.5 * np.cos(np.pi * np.clip(x, 0.0, 1.0))  # noqa: E731
+    for leg, p in enumerate(pitches):
+        down = leg % 2 == 0
+        sign = -1.0 if down else 1.0
+        p_to, v_to = sign * p, sign * 2e-4
+        start = len(t)
+        t0 = t[-1] + 4.0 if t else 0.0
+        for k in range(400):
+            s = 4.0 * k
+            t.append(t0 + s)
+            pitch.append(np.radians(prev[0] + (p_to - prev[0]) * ramp(s / 20.0)))
+            dv.append(prev[1] + (v_to - prev[1]) * ramp(s / 40.0))
+        z = flown_depth(np.array(t), np.array(pitch), np.array(dv), 3.0)
+        turn = next(
+            i for i in range(start + 10, len(t)) if (z[i] > 60.0 if down else z[i] < 4.0)
+        )
+        del t[turn + 1 :], pitch[turn + 1 :], dv[turn + 1 :]
+        prev = (np.degrees(pitch[-1]), dv[-1])
+    t_, pitch_, dv_ = np.array(t), np.array(pitch), np.array(dv)
+    z = flown_depth(t_, pitch_, dv_, 3.0)
     rng = np.random.default_rng(seed)
     dz = np.zeros_like(z)
-    for i in range(1, len(t) - 1):
-        dz[i + 1] = dz[i - 1] - (t[i + 1] - t[i - 1]) * noise_m_s * rng.standard_normal()
-    return series_at(t, pitch, dv, z, pressure_z=z + dz), z
+    for i in range(1, len(t_) - 1):
+        dz[i + 1] = dz[i - 1] - (t_[i + 1] - t_[i - 1]) * noise_m_s * rng.standard_normal()
+    return series_at(t_, pitch_, dv_, z, pressure_z=z + dz), z
 
 
 def test_the_synthetic_dive_is_flown_by_the_model():
     data, z = synthetic_dive(0.0, seed=1)
-    assert 5.0 < z.min() and z.max() < 150.0, (z.min(), z.max())
+    assert z.min() > 2.0 and 60.0 < z.max() < 62.0, (z.min(), z.max())
     out = sepiida.glider_predict(data, family="slocum", parameters=TRUTH)
     # The measurement (central differences of the pressure) is the model's own w inside the
     # record; the two end samples use one-sided differences.
     inner = slice(1, -1)
     err = np.max(np.abs(out["w_measured_m_s"][inner] - out["w_model_m_s"][inner]))
     assert err < 1e-8, err
-    # And at the ends too, where the flight is steady.
-    assert np.max(np.abs(out["w_measured_m_s"] - out["w_model_m_s"])) < 1e-5
+    # The ends, where they would not, lie outside the fitted depth window (5 m down).
+    assert z[0] < 5.0 and z[-1] < 5.0
     # It glides: down and up at several cm/s.
     w = out["w_model_m_s"]
     assert w.min() < -0.1 and w.max() > 0.05, (w.min(), w.max())
@@ -126,18 +141,34 @@ def test_a_noise_free_dive_gives_back_its_parameters():
 
 
 def test_round_trip_recovers_the_parameters_within_two_standard_errors():
+    """20 dives, each with its own noise: every fit lands within two of its standard errors
+    of the truth as often as a calibrated σ says (95 %: here at least 17 of 20 for each
+    parameter), and the errors in units of σ have mean ≈ 0 and spread ≈ 1, so the standard
+    errors are neither optimistic nor pessimistic."""
     noise = 0.005
-    data, _ = synthetic_dive(noise, seed=7)
+    z_scores = {name: [] for name in TRUTH}
+    for seed in range(20):
+        data, _ = synthetic_dive(noise, seed=seed)
+        fit = sepiida.ident_glider(data, family="slocum", free=["cd0", "mass"])
+        assert fit.termination == "converged"
+        for name, truth in TRUTH.items():
+            p = fit[name]
+            assert p.status == "free" and p.std_error is not None
+            assert p.std_error < 0.02 * abs(truth), (name, p)
+            z_scores[name].append((p.value - truth) / p.std_error)
+    for name, z in z_scores.items():
+        z = np.array(z)
+        assert np.sum(np.abs(z) < 2.0) >= 17, (name, z)
+        assert abs(z.mean()) < 0.6 and 0.6 < z.std() < 1.6, (name, z.mean(), z.std())
+
+def test_a_fit_reports_parameters_correlation_statistics_and_series():
+    noise = 0.005
+    data, _ = synthetic_dive(noise, seed=0)
     fit = sepiida.ident_glider(data, family="slocum", free=["cd0", "mass"])
-    assert fit.termination == "converged"
-    for name, truth in TRUTH.items():
-        p = fit[name]
-        assert p.status == "free" and p.std_error is not None
-        assert p.std_error < 0.02 * abs(truth), (name, p)
-        assert abs(p.value - truth) < 2.0 * p.std_error, (name, p.value, truth, p.std_error)
-    # The residual is the noise put in, and the rest is what the model said it was.
+    # The residual is the noise put in.
     assert fit.rms_fitted_m_s == pytest.approx(noise, rel=0.1)
-    assert fit.n_fitted == len(data["time_s"])
+    in_window = data["pressure_pa"] / 1e4 >= 5.0  # the default depth window, 5 m down
+    assert fit.n_fitted == in_window.sum() > 400
     assert fit.estimated == ["mass_kg", "cd0"]
     assert fit.correlation.shape == (2, 2)
     np.testing.assert_allclose(np.diag(fit.correlation), 1.0)
@@ -147,7 +178,8 @@ def test_round_trip_recovers_the_parameters_within_two_standard_errors():
     # The modelled and measured series, as arrays and as a DataFrame.
     s = fit.series
     np.testing.assert_array_equal(s["residual_m_s"], s["w_model_m_s"] - s["w_measured_m_s"])
-    assert s["in_fit"].dtype == np.bool_ and s["in_fit"].all()
+    assert s["in_fit"].dtype == np.bool_
+    np.testing.assert_array_equal(s["in_fit"], in_window)
     frame = fit.to_pandas()
     assert len(frame) == len(data["time_s"])
     assert frame.attrs["units"]["w_model_m_s"] == "m/s"
@@ -237,11 +269,12 @@ def test_bad_settings_name_the_setting_and_the_allowed_values(kwargs, needles):
 
 def test_bad_data_names_the_series_the_field_and_the_sample():
     data = small()
+    n = len(data["time_s"])
     cases = [
         ("pitch_rad", lambda v: np.degrees(v), ["pitch_rad[0]", "[-1.6, 1.6]", "`dive`"]),
         ("density_kg_m3", lambda v: v - 1000.0, ["density_kg_m3[0]", "[900, 1100]"]),
         ("time_s", lambda v: np.r_[v[:5], v[3:]], ["time_s has", "samples"]),
-        ("pressure_pa", lambda v: v[:-1], ["pressure_pa has 499 samples, time_s has 500"]),
+        ("pressure_pa", lambda v: v[:-1], [f"pressure_pa has {n - 1} samples, time_s has {n}"]),
     ]
     for field, change, needles in cases:
         bad = dict(data)
