@@ -583,3 +583,167 @@ pub fn predict_glider(
     let predictions = model.predict(&values).map_err(GliderFitError::Predict)?;
     Ok((model, predictions))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn message(s: &GliderFitSettings) -> String {
+        s.validate(&Family::slocum()).unwrap_err().to_string()
+    }
+
+    #[test]
+    fn settings_out_of_range_name_the_setting_the_value_and_the_range() {
+        let base = GliderFitSettings::default();
+        base.validate(&Family::slocum()).unwrap();
+        for (s, needles) in [
+            (
+                GliderFitSettings {
+                    min_pitch_deg: 120.0,
+                    ..base.clone()
+                },
+                vec!["min_pitch_deg = 120", "0..90"],
+            ),
+            (
+                GliderFitSettings {
+                    split: Some(1.5),
+                    ..base.clone()
+                },
+                vec!["split = 1.5", "(0, 1)"],
+            ),
+            (
+                GliderFitSettings {
+                    depth: (30.0, 10.0),
+                    ..base.clone()
+                },
+                vec!["depth = 30..10", "below the maximum"],
+            ),
+            (
+                GliderFitSettings {
+                    rho0: Some(2000.0),
+                    ..base.clone()
+                },
+                vec!["rho0 = 2000", "900..1100"],
+            ),
+            (
+                GliderFitSettings {
+                    max_gap_s: 0.0,
+                    ..base.clone()
+                },
+                vec!["max_gap_s = 0", "> 0"],
+            ),
+            (
+                GliderFitSettings {
+                    free: Some(vec![ParamId::Cd0]),
+                    fix: vec![(ParamId::Cd0, 0.1)],
+                    ..base.clone()
+                },
+                vec!["free: no free parameter"],
+            ),
+            (
+                GliderFitSettings {
+                    free: Some(vec![ParamId::HdA]),
+                    ..base.clone()
+                },
+                vec!["free: hd_a is not a parameter of the Slocum", "cd0"],
+            ),
+        ] {
+            let m = message(&s);
+            for n in needles {
+                assert!(m.contains(n), "{m}");
+            }
+        }
+    }
+
+    #[test]
+    fn names_resolve_for_the_family_only() {
+        let f = Family::seaglider();
+        assert_eq!(parameter_named("fix", "volume", &f), Ok(ParamId::VolumeM3));
+        let e = parameter_named("fix", "cd0", &f).unwrap_err();
+        assert_eq!(e.setting, "fix");
+        assert!(e.why.contains("not a parameter of the Seaglider"), "{e}");
+        let e = parameter_named("free", "wings", &f)
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("free: unknown parameter \"wings\"; allowed: volume_m3"));
+    }
+
+    #[test]
+    fn a_seaglider_with_its_basestation_fits_the_volume_against_its_mass() {
+        let b = BasestationValues {
+            mass_kg: 52.0,
+            hd_a: 0.004,
+            hd_b: 0.01,
+            hd_c: 1e-5,
+            hd_s: -0.25,
+            compress_per_pa: 4e-10,
+            expan_per_k: 7e-5,
+            rho0_kg_m3: 1027.5,
+            temperature_ref_c: 12.0,
+            volume0_m3: Some(0.0505),
+            length_m: Some(2.0),
+        };
+        let glider = Glider::Seaglider(Some(b));
+        let s = GliderFitSettings::default();
+        let (params, explicit) = s.parameters(&glider).unwrap();
+        assert!(explicit.is_empty());
+        let get = |n: &str| params.iter().find(|p| p.name == n).unwrap();
+        assert_eq!((get("mass_kg").value, get("mass_kg").free), (52.0, false));
+        assert_eq!(
+            (get("volume_m3").value, get("volume_m3").free),
+            (0.0505, true)
+        );
+        assert_eq!(get("expan_per_k").value, 7e-5);
+        let c = s.config(&glider);
+        assert_eq!(
+            c.family,
+            Family::Seaglider {
+                length_m: 2.0,
+                hd_s: -0.25
+            }
+        );
+        assert_eq!((c.rho0_kg_m3, c.temperature_ref_c), (1027.5, 12.0));
+        // A Slocum: gliderflight's 60-litre volume, fixed; mass and Cd0 free.
+        let (params, _) = s.parameters(&Glider::Slocum).unwrap();
+        let free: Vec<&str> = params
+            .iter()
+            .filter(|p| p.free)
+            .map(|p| p.name.as_str())
+            .collect();
+        assert_eq!(free, ["mass_kg", "cd0"]);
+        assert_eq!(params[0].value, 60.0 / 1024.0);
+    }
+
+    #[test]
+    fn a_split_defaults_to_half_and_to_the_first_part() {
+        let s = GliderFitSettings {
+            fit_half: Some(Half::Second),
+            ..GliderFitSettings::default()
+        };
+        assert_eq!(s.split_half(), Some((0.5, Half::Second)));
+        let s = GliderFitSettings {
+            split: Some(0.3),
+            ..GliderFitSettings::default()
+        };
+        assert_eq!(s.split_half(), Some((0.3, Half::First)));
+        assert_eq!(GliderFitSettings::default().split_half(), None);
+    }
+
+    #[test]
+    fn series_of_unequal_columns_are_refused_before_cleaning() {
+        let s = FlightSeries {
+            name: "mine".into(),
+            time_s: vec![0.0, 1.0, 2.0],
+            pressure_pa: vec![1e5; 3],
+            pitch_rad: vec![-0.4; 2],
+            buoyancy_change_m3: vec![0.0; 3],
+            temperature_c: vec![10.0; 3],
+            density_kg_m3: vec![1025.0; 3],
+        };
+        let e = s.usable_pieces(60.0).unwrap_err().to_string();
+        assert!(
+            e.contains("mine") && e.contains("pitch_rad has 2 samples"),
+            "{e}"
+        );
+    }
+}
