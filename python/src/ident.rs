@@ -107,7 +107,7 @@ fn model_named(name: &str) -> Result<ModelKind, Failure> {
 
 /// The keyword arguments of a fit, as the wrapper passes them (names as given: resolved
 /// against the family once it is known).
-pub struct Options {
+struct Options {
     model: String,
     free: Option<Vec<String>>,
     fix: Vec<(String, f64)>,
