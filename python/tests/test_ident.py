@@ -14,6 +14,7 @@
 from __future__ import annotations
 
 import csv
+import importlib.util
 import math
 import os
 import threading
@@ -450,3 +451,17 @@ def test_arrays_of_a_file_fit_give_the_file_fit(glider_data):
     ]
     assert from_arrays.rms_fitted_m_s == from_files.rms_fitted_m_s
     assert math.isfinite(from_files.condition_number)
+
+
+def test_the_worked_example_runs_and_its_richer_model_scores_better(glider_data, capsys):
+    path = Path(__file__).resolve().parents[1] / "examples" / "ident_glider.py"
+    spec = importlib.util.spec_from_file_location("ident_glider_example", path)
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    dive = glider_data / "slocum" / "sebastian-2014-204-05-000.dbd"
+    steady, dynamic = example.main([str(dive)])
+    out = capsys.readouterr().out
+    assert "from the files: steady model" in out and "from a DataFrame: dynamic model" in out
+    assert dynamic.n_held_out == steady.n_held_out == 504
+    assert dynamic.rms_held_out_m_s < steady.rms_held_out_m_s
+    assert dynamic["compress_per_pa"].status == "free"
