@@ -12,7 +12,9 @@ True
 200.0
 
 ``ident_glider`` fits a glider flight model to Slocum or Seaglider dives (the files
-``sepiida ident glider`` reads, or your own arrays), as the command does.
+``sepiida ident glider`` reads, or your own arrays), as the command does; ``ident_vehicle``
+fits our vehicle's pitch parameters to its flight logs or CSV files, as ``sepiida ident
+vehicle`` does.
 
 Inputs are read as the ``sepiida`` command line reads them: ``vehicle`` is a vehicle file
 (the built-in paper vehicle when omitted), ``scenario`` a scenario file or a built-in
@@ -39,8 +41,11 @@ from sepiida._ident import (
     SERIES_UNITS,
     FittedParameter,
     GliderFit,
+    VehicleFit,
+    VehicleParameter,
     glider_predict,
     ident_glider,
+    ident_vehicle,
 )
 
 if TYPE_CHECKING:
@@ -55,9 +60,12 @@ __all__ = [
     "RunSummary",
     "SERIES_UNITS",
     "SweepResult",
+    "VehicleFit",
+    "VehicleParameter",
     "__version__",
     "glider_predict",
     "ident_glider",
+    "ident_vehicle",
     "merge_sweep",
     "read_sweep",
     "scenarios",

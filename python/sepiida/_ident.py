@@ -1,4 +1,4 @@
-"""Glider flight-model identification: ``sepiida ident glider`` from Python.
+"""Identification from Python: ``sepiida ident glider`` and ``sepiida ident vehicle``.
 
 The fit is the Rust library's (``sepiida-ident``'s ``fit_glider``), the function the command
 line runs, so the numbers are the command's to the last digit. This module only turns
@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Any, Dict, List, Mapping, Optional, Sequence, 
 import numpy as np
 
 from sepiida._sepiida import ident_glider as _ident_glider
+from sepiida._sepiida import ident_vehicle as _ident_vehicle
 from sepiida._sepiida import predict_glider_w as _predict_glider_w
 
 if TYPE_CHECKING:
@@ -359,4 +360,121 @@ def glider_predict(
             momentum=bool(momentum),
             rho0=None if rho0 is None else float(rho0),
         )
+    )
+
+
+@dataclass(frozen=True)
+class VehicleParameter:
+    """One of our vehicle's parameters after ``ident_vehicle`` (SI units).
+
+    ``std_error`` is robust to correlated residuals (the one the CLI prints);
+    ``std_error_independent`` what it would be were the residuals independent. ``unseen``:
+    free, but the data do not move the model when it changes. ``display_unit`` and
+    ``display_factor`` give the CLI's units (value × factor, e.g. cm).
+    """
+
+    name: str
+    value: float
+    std_error: Optional[float]
+    std_error_independent: Optional[float]
+    start: float
+    file_value: float
+    lower: float
+    upper: float
+    free: bool
+    unseen: bool
+    at_bound: bool
+    display_unit: str
+    display_factor: float
+
+
+@dataclass(frozen=True)
+class VehicleFit:
+    """Our vehicle's characterisation fit, as ``sepiida ident vehicle`` reports it.
+
+    ``parameters`` by name (``r_p3``, ``inertia``, …); ``initial`` each experiment's fitted
+    initial pitch and rate; ``correlation`` over ``estimated`` (vehicle parameters and
+    initial states, e.g. ``pitch0[1]``); the constraint numbers and ``verdict``;
+    ``per_experiment`` what each experiment alone constrains (standard errors by parameter,
+    RMS by channel); ``series`` one dict per experiment: ``time_s`` and, per fitted channel,
+    ``<channel>_measured`` and ``<channel>_modelled`` arrays (SI: rad, rad/s, m).
+    """
+
+    parameters: Dict[str, VehicleParameter]
+    initial: List[Dict[str, Any]]
+    estimated: List[str]
+    correlation: Optional[np.ndarray]
+    condition_number: float
+    max_abs_correlation: float
+    most_correlated: Optional[Tuple[str, str]]
+    verdict: str
+    verdict_text: str
+    evaluations: int
+    termination: str
+    sigma: float
+    notes: List[str]
+    per_experiment: List[Dict[str, Any]]
+    series: List[Dict[str, Any]]
+
+    def __getitem__(self, name: str) -> VehicleParameter:
+        return self.parameters[name]
+
+    def values(self) -> Dict[str, float]:
+        """The fitted value of every parameter, by name (SI)."""
+        return {n: p.value for n, p in self.parameters.items()}
+
+
+def ident_vehicle(
+    files: Union[PathLike, Sequence[PathLike]],
+    *,
+    vehicle: Optional[PathLike] = None,
+    vehicle_toml: Optional[str] = None,
+    free: Optional[Sequence[str]] = None,
+    channels: Optional[Sequence[str]] = None,
+    pitch_sigma_deg: float = 0.1,
+    rate_sigma_deg_s: float = math.degrees(0.003),
+    mass_sigma_cm: float = 0.03,
+    step_s: float = 0.01,
+) -> VehicleFit:
+    """Fit our vehicle's pitch parameters to its characterisation routines, as ``sepiida
+    ident vehicle`` does (same reader, same settings, same fit).
+
+    ``files``: flight logs (``.mcap``, each unbroken run of MISSION cycles one experiment) or
+    CSV files (columns ``t_s``, ``pwm``, ``pitch_deg`` and optionally ``pitch_rate_deg_s``,
+    ``mass_position_cm``, ``bladder_command_cm3``, ``depth_m``). ``vehicle``: the vehicle file
+    the software flew with (the built-in paper vehicle when omitted), or its text as
+    ``vehicle_toml``. The keywords are the command's options. The fitted vehicle file that
+    the command writes is not produced here: take the values from ``parameters``.
+    """
+    paths = [files] if _is_path(files) else list(files)  # type: ignore[list-item]
+    r = _ident_vehicle(
+        [os.fspath(p) for p in paths],
+        vehicle=None if vehicle is None else os.fspath(vehicle),
+        vehicle_toml=vehicle_toml,
+        free=None if free is None else [str(f) for f in free],
+        channels=None if channels is None else [str(c) for c in channels],
+        pitch_sigma_deg=float(pitch_sigma_deg),
+        rate_sigma_deg_s=float(rate_sigma_deg_s),
+        mass_sigma_cm=float(mass_sigma_cm),
+        step_s=float(step_s),
+    )
+    k = len(r["estimated"])
+    corr = r["correlation"]
+    most = r["most_correlated"]
+    return VehicleFit(
+        parameters={p["name"]: VehicleParameter(**p) for p in r["parameters"]},
+        initial=list(r["initial"]),
+        estimated=list(r["estimated"]),
+        correlation=None if corr is None else corr.reshape(k, k),
+        condition_number=r["condition_number"],
+        max_abs_correlation=r["max_abs_correlation"],
+        most_correlated=None if most is None else (most[0], most[1]),
+        verdict=r["verdict"],
+        verdict_text=r["verdict_text"],
+        evaluations=r["evaluations"],
+        termination=r["termination"],
+        sigma=r["sigma"],
+        notes=list(r["notes"]),
+        per_experiment=list(r["per_experiment"]),
+        series=list(r["series"]),
     )

@@ -142,3 +142,15 @@ def predict_glider_w(
     momentum: bool = False,
     rho0: Optional[float] = None,
 ) -> Dict[str, npt.NDArray[np.float64]]: ...
+def ident_vehicle(
+    files: List[_Path],
+    *,
+    vehicle: Optional[_Path] = None,
+    vehicle_toml: Optional[str] = None,
+    free: Optional[List[str]] = None,
+    channels: Optional[List[str]] = None,
+    pitch_sigma_deg: float = 0.1,
+    rate_sigma_deg_s: float = ...,
+    mass_sigma_cm: float = 0.03,
+    step_s: float = 0.01,
+) -> Dict[str, object]: ...

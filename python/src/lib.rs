@@ -12,6 +12,7 @@
 //! `RuntimeError`.
 
 mod ident;
+mod ident_vehicle;
 mod sweep;
 
 use std::fs;
@@ -26,7 +27,7 @@ use sepiida_sim::{Scenario, Simulation, StopReason, Summary, columns, paper_scen
 
 /// Why a call failed, decided where the failure is first seen (as the CLI's exit status).
 #[derive(Debug)]
-enum Failure {
+pub(crate) enum Failure {
     /// The user's input is invalid: `ValueError`.
     BadInput(String),
     /// A file could not be read: `OSError`.
@@ -46,7 +47,7 @@ impl From<Failure> for PyErr {
 }
 
 /// A vehicle: TOML text given directly, a file, or the built-in paper vehicle.
-fn load_vehicle(path: Option<&Path>, text: Option<&str>) -> Result<Vehicle, Failure> {
+pub(crate) fn load_vehicle(path: Option<&Path>, text: Option<&str>) -> Result<Vehicle, Failure> {
     match (path, text) {
         (Some(_), Some(_)) => Err(Failure::BadInput(
             "give the vehicle as a file (vehicle=) or as text (vehicle_toml=), not both".into(),
@@ -367,6 +368,7 @@ fn _sepiida(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sweep::shard_ranges, m)?)?;
     m.add_function(wrap_pyfunction!(ident::ident_glider, m)?)?;
     m.add_function(wrap_pyfunction!(ident::predict_glider_w, m)?)?;
+    m.add_function(wrap_pyfunction!(ident_vehicle::ident_vehicle, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -69,3 +69,43 @@ pub enum FitError {
     #[error("the model fails at the fitted values: {0}")]
     ModelAtOptimum(ModelError),
 }
+
+/// An error and its causes in one line, `error: cause: cause…`, as a chain of causes reads
+/// on a command line.
+pub(crate) fn causes(e: &dyn std::error::Error) -> String {
+    let mut message = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        message.push_str(": ");
+        message.push_str(&c.to_string());
+        cause = c.source();
+    }
+    message
+}
+
+/// A setting that is out of range, by the setting's name (the command line's option without
+/// its `--` and with `_` for `-`; the Python keyword).
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("{setting}{}: {why}", value.as_ref().map_or(String::new(), |v| format!(" = {v}")))]
+pub struct SettingError {
+    /// The setting: `free`, `depth`, `min_pitch_deg`, …
+    pub setting: &'static str,
+    /// The value given, as text, where the message shows it.
+    pub value: Option<String>,
+    /// What is wrong and what is allowed.
+    pub why: String,
+}
+
+impl SettingError {
+    pub(crate) fn new(
+        setting: &'static str,
+        value: Option<String>,
+        why: impl Into<String>,
+    ) -> Self {
+        Self {
+            setting,
+            value,
+            why: why.into(),
+        }
+    }
+}

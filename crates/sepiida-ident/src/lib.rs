@@ -50,7 +50,7 @@ pub mod model;
 pub mod param;
 pub mod vehicle;
 
-pub use error::{FitError, ModelError};
+pub use error::{FitError, ModelError, SettingError};
 pub use fit::{
     BoundSide, Constraint, FitOptions, FitReport, FittedParameter, Termination, Verdict, fit,
     uncertainty_at,

@@ -5,7 +5,6 @@
 //! the fit take numbers only. `sepiida ident glider` and `sepiida.ident_glider` both read
 //! their files here.
 
-use std::error::Error as StdError;
 use std::path::{Path, PathBuf};
 
 use sepiida_formats::seaglider::{BasestationFlightModel, SeagliderDive};
@@ -15,6 +14,7 @@ use thiserror::Error;
 
 use super::FlightSeries;
 use super::workflow::{BasestationValues, Glider};
+use crate::error::causes;
 
 /// Files that cannot be read as glider dives; the message names the file.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -44,15 +44,8 @@ impl LoadError {
 
     /// `context: error: its source: …`, as a chain of causes reads in one line.
     fn reading(context: String, e: &FormatError) -> Self {
-        let mut message = context;
-        let mut cause: Option<&dyn StdError> = Some(e);
-        while let Some(c) = cause {
-            message.push_str(": ");
-            message.push_str(&c.to_string());
-            cause = c.source();
-        }
         Self {
-            message,
+            message: format!("{context}: {}", causes(e)),
             unreadable: matches!(e, FormatError::Io { .. }),
         }
     }

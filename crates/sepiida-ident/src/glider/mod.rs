@@ -30,12 +30,13 @@ pub mod params;
 pub mod series;
 pub mod workflow;
 
+pub use crate::error::SettingError;
 pub use model::{GliderConfig, GliderModel, ModelKind, Prediction, Selection, Stats};
 pub use params::{Family, ParamId, default_parameters, wing_lift_slope};
 pub use series::{FlightSeries, central_derivative};
 pub use workflow::{
-    BasestationValues, Glider, GliderFit, GliderFitError, GliderFitSettings, Half, SettingError,
-    fit_glider, parameter_named, predict_glider,
+    BasestationValues, Glider, GliderFit, GliderFitError, GliderFitSettings, Half, fit_glider,
+    parameter_named, predict_glider,
 };
 
 use thiserror::Error;

@@ -14,7 +14,7 @@ use super::GliderError;
 use super::model::{GliderConfig, GliderModel, ModelKind, Prediction, Selection, Stats};
 use super::params::{Family, ParamId, default_parameters};
 use super::series::FlightSeries;
-use crate::error::{FitError, ModelError};
+use crate::error::{FitError, ModelError, SettingError};
 use crate::fit::{FitOptions, FitReport, fit};
 use crate::param::Parameter;
 
@@ -86,29 +86,6 @@ impl Glider {
         match self {
             Glider::Seaglider(b) => b.as_ref(),
             Glider::Slocum => None,
-        }
-    }
-}
-
-/// A setting that is out of range, by the setting's name (the command line's option without
-/// its `--` and with `_` for `-`; the Python keyword).
-#[derive(Debug, Clone, PartialEq, Error)]
-#[error("{setting}{}: {why}", value.as_ref().map_or(String::new(), |v| format!(" = {v}")))]
-pub struct SettingError {
-    /// The setting: `free`, `depth`, `min_pitch_deg`, …
-    pub setting: &'static str,
-    /// The value given, as text, where the message shows it.
-    pub value: Option<String>,
-    /// What is wrong and what is allowed.
-    pub why: String,
-}
-
-impl SettingError {
-    fn new(setting: &'static str, value: Option<String>, why: impl Into<String>) -> Self {
-        Self {
-            setting,
-            value,
-            why: why.into(),
         }
     }
 }

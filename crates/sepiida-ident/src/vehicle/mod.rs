@@ -16,11 +16,16 @@
 //! inertia (its period, with r_p3) and the damping (its decay, K_Ω2 through the decay's
 //! dependence on the amplitude); the mass position feedback during fast moves fixes the
 //! servo's rate limit and lag, and a command beyond the end stop fixes the end stop.
+//!
+//! [`files`] reads the experiments from flight logs and CSV files (the command line's and
+//! the Python package's inputs); [`VehicleFitSettings`] checks the user's choices.
 
 mod experiment;
+pub mod files;
 mod identify;
 mod model;
 mod params;
+mod settings;
 
 pub use experiment::{
     Channel, ChannelNoise, Experiment, ExperimentError, InitialState, MIN_SAMPLES,
@@ -31,3 +36,4 @@ pub use identify::{
 };
 pub use model::{Block, Slot, VehicleModel};
 pub use params::VehicleParam;
+pub use settings::VehicleFitSettings;

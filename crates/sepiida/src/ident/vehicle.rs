@@ -8,21 +8,19 @@
 //! source in its comment; `--write` edits the --vehicle file in place), and per experiment
 //! the series (CSV) and a figure of measured against modelled and the residuals.
 
-mod input;
-
 use std::fmt::Write as _;
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
-use anyhow::{Context, anyhow, bail};
+use anyhow::{Context, anyhow};
 use clap::Args;
 use sepiida_hull::vehicle_edit::{self, Update};
 use sepiida_ident::Termination;
+use sepiida_ident::vehicle::files::{self as input, label_of};
 use sepiida_ident::vehicle::{
-    Channel, ChannelNoise, Experiment, VehicleFitOptions, VehicleIdentification, VehicleParam,
-    identify,
+    Channel, VehicleFitOptions, VehicleFitSettings, VehicleIdentification, VehicleParam, identify,
 };
 use sepiida_model::{PAPER_VEHICLE_TOML, Vehicle};
 use sepiida_report::{Figure, Line, Panel, TimeTable, csv_identifier, render_png, render_svg};
@@ -98,29 +96,9 @@ pub fn run(a: VehicleArgs) -> Result<ExitCode, Failure> {
         .bad_input()?;
     let options = options(&a).bad_input()?;
 
-    let mut experiments: Vec<Experiment> = Vec::new();
-    let mut notes = Vec::new();
-    let mut seen = std::collections::BTreeSet::new();
-    // Logs are often all called flight.mcap, each in its run's folder: then the path, not
-    // the file name, tells the experiments apart.
-    let names: std::collections::BTreeSet<String> = a.files.iter().map(|p| label_of(p)).collect();
-    let by_path = names.len() != a.files.len();
-    for path in &a.files {
-        if !seen.insert(path.clone()) {
-            return Err(anyhow!("{}: given twice", path.display())).bad_input();
-        }
-        let mut loaded = input::load(path, &base)
-            .with_context(|| format!("{}", path.display()))
-            .bad_input()?;
-        if by_path {
-            let (name, full) = (label_of(path), path.display().to_string());
-            for e in &mut loaded.experiments {
-                e.label = e.label.replacen(&name, &full, 1);
-            }
-        }
-        experiments.extend(loaded.experiments);
-        notes.extend(loaded.notes);
-    }
+    let input::Loaded { experiments, notes } = input::load_all(&a.files, &base)
+        .map_err(|e| anyhow!(e))
+        .bad_input()?;
     let mut text = String::new();
     let _ = writeln!(
         text,
@@ -226,64 +204,19 @@ pub fn run(a: VehicleArgs) -> Result<ExitCode, Failure> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn label_of(p: &Path) -> String {
-    p.file_name()
-        .map_or_else(|| p.display().to_string(), |n| n.to_string_lossy().into())
-}
-
-/// The fit's options from the command line.
+/// The fit's options from the command line (the library checks them; its errors are worded
+/// with the options' names).
 fn options(a: &VehicleArgs) -> anyhow::Result<VehicleFitOptions> {
-    let mut o = VehicleFitOptions::default();
-    if let Some(names) = &a.free {
-        let mut free = Vec::new();
-        for n in names {
-            let p = VehicleParam::parse(n).ok_or_else(|| {
-                anyhow!(
-                    "--free: unknown parameter {n:?}; allowed: {}",
-                    VehicleParam::ALL.map(|p| p.name()).join(", ")
-                )
-            })?;
-            free.push(p);
-        }
-        o.free = free;
+    VehicleFitSettings {
+        free: a.free.clone(),
+        channels: a.channels.clone(),
+        pitch_sigma_deg: a.pitch_sigma_deg,
+        rate_sigma_deg_s: a.rate_sigma_deg_s,
+        mass_sigma_cm: a.mass_sigma_cm,
+        step_s: a.step_s,
     }
-    o.channels = match &a.channels {
-        Some(names) => {
-            let mut cs = Vec::new();
-            for n in names {
-                let c = Channel::ALL
-                    .into_iter()
-                    .find(|c| c.name() == n.trim())
-                    .ok_or_else(|| {
-                        anyhow!(
-                            "--channels: unknown channel {n:?}; allowed: {}",
-                            Channel::ALL.map(|c| c.name()).join(", ")
-                        )
-                    })?;
-                cs.push(c);
-            }
-            cs
-        }
-        None => o.channels.clone(),
-    };
-    let positive = |name: &str, v: f64, range: &str| -> anyhow::Result<f64> {
-        if v.is_finite() && v > 0.0 {
-            Ok(v)
-        } else {
-            bail!("{name} {v}: must be a number > 0 {range}")
-        }
-    };
-    let deg = std::f64::consts::PI / 180.0;
-    o.noise = ChannelNoise {
-        pitch_rad: positive("--pitch-sigma-deg", a.pitch_sigma_deg, "(degrees)")? * deg,
-        pitch_rate_rad_s: positive("--rate-sigma-deg-s", a.rate_sigma_deg_s, "(deg/s)")? * deg,
-        mass_position_m: positive("--mass-sigma-cm", a.mass_sigma_cm, "(cm)")? * 0.01,
-    };
-    if !(a.step_s.is_finite() && a.step_s > 0.0 && a.step_s <= 0.1) {
-        bail!("--step-s {}: must be > 0 and ≤ 0.1 s", a.step_s);
-    }
-    o.max_step_s = a.step_s;
-    Ok(o)
+    .options()
+    .map_err(|e| anyhow!(super::cli(&e)))
 }
 
 /// A value in display units with its standard error, e.g. "2.6012 ± 0.0031 cm".

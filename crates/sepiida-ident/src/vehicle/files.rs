@@ -1,19 +1,87 @@
-//! The experiments of `sepiida ident vehicle`, read from flight logs (MCAP, as `sepiida sitl`
-//! and `sepiida fly` write them) or from CSV files of a characterisation routine.
+//! The experiments of `sepiida ident vehicle` (and of `sepiida.ident_vehicle` in Python), read
+//! from flight logs (MCAP, as `sepiida sitl` and `sepiida fly` write them) or from CSV files of
+//! a characterisation routine.
 //!
 //! Every value is checked where it is read, and an error names the file, the record or line,
-//! the field and what is allowed: a log from a vehicle is outside input.
+//! the field and what is allowed: a log from a vehicle is outside input. With
+//! [`crate::glider::files`], the crate's only module that reads files; the model and the fit
+//! take numbers only.
 
-use std::path::Path;
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
 
-use anyhow::{Context, anyhow, bail};
 use sepiida_fsw::ModeKind;
-use sepiida_ident::vehicle::{Experiment, InitialState, MIN_SAMPLES};
 use sepiida_log::{LogEnd, read_log};
 use sepiida_model::Vehicle;
 use serde_json::Value;
+use thiserror::Error;
 
-/// What was read from one file: its experiments and anything the reader should know.
+use super::experiment::{Experiment, InitialState, MIN_SAMPLES};
+use crate::error::causes;
+
+/// A file that cannot be read as experiments; the message names the file, the record or
+/// line, the field and what is allowed.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("{message}")]
+pub struct InputError {
+    /// What is wrong, with its context first (`flight.mcap: `cycle` message 3: t = 1.2 s: …`).
+    pub message: String,
+    /// Whether the file could not be read at all (missing, no permission).
+    pub unreadable: bool,
+}
+
+impl InputError {
+    fn new(message: String) -> Self {
+        Self {
+            message,
+            unreadable: false,
+        }
+    }
+
+    /// The same error with `context` before it.
+    fn context(self, context: impl std::fmt::Display) -> Self {
+        Self {
+            message: format!("{context}: {}", self.message),
+            ..self
+        }
+    }
+}
+
+macro_rules! bail {
+    ($($arg:tt)*) => {
+        return Err(InputError::new(format!($($arg)*)))
+    };
+}
+
+/// Every experiment of `files` (one per mission run of a log, one per CSV file), each error
+/// prefixed with its file; a file given twice is refused. Logs are often all called
+/// flight.mcap, each in its run's folder: then the experiments are labelled by path.
+pub fn load_all(files: &[PathBuf], vehicle: &Vehicle) -> Result<Loaded, InputError> {
+    let mut all = Loaded {
+        experiments: Vec::new(),
+        notes: Vec::new(),
+    };
+    let mut seen = BTreeSet::new();
+    let names: BTreeSet<String> = files.iter().map(|p| label_of(p)).collect();
+    let by_path = names.len() != files.len();
+    for path in files {
+        if !seen.insert(path.clone()) {
+            bail!("{}: given twice", path.display());
+        }
+        let mut loaded = load(path, vehicle).map_err(|e| e.context(path.display()))?;
+        if by_path {
+            let (name, full) = (label_of(path), path.display().to_string());
+            for e in &mut loaded.experiments {
+                e.label = e.label.replacen(&name, &full, 1);
+            }
+        }
+        all.experiments.extend(loaded.experiments);
+        all.notes.extend(loaded.notes);
+    }
+    Ok(all)
+}
+
+/// What was read: the experiments and anything the reader should know.
 pub struct Loaded {
     /// One experiment per mission run in the file (a CSV file holds one).
     pub experiments: Vec<Experiment>,
@@ -24,15 +92,19 @@ pub struct Loaded {
 /// Read `path`: a flight log if it ends in `.mcap`, else CSV. `vehicle` is the vehicle file
 /// the flight software flew with: its eq. 29 calibration turns the logged stroke command
 /// back into the PWM count the actuator was sent.
-pub fn load(path: &Path, vehicle: &Vehicle) -> anyhow::Result<Loaded> {
+pub fn load(path: &Path, vehicle: &Vehicle) -> Result<Loaded, InputError> {
     let is_mcap = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("mcap"));
+    let unreadable = |e: std::io::Error| InputError {
+        message: format!("cannot read the file: {}", causes(&e)),
+        unreadable: true,
+    };
     if is_mcap {
-        let bytes = std::fs::read(path).context("cannot read the file")?;
+        let bytes = std::fs::read(path).map_err(unreadable)?;
         from_log(&label_of(path), &bytes, vehicle)
     } else {
-        let text = std::fs::read_to_string(path).context("cannot read the file")?;
+        let text = std::fs::read_to_string(path).map_err(unreadable)?;
         Ok(Loaded {
             experiments: vec![from_csv(&label_of(path), &text, vehicle)?],
             notes: Vec::new(),
@@ -40,7 +112,8 @@ pub fn load(path: &Path, vehicle: &Vehicle) -> anyhow::Result<Loaded> {
     }
 }
 
-fn label_of(path: &Path) -> String {
+/// A file's name, for labels.
+pub fn label_of(path: &Path) -> String {
     path.file_name().map_or_else(
         || path.display().to_string(),
         |n| n.to_string_lossy().into(),
@@ -64,8 +137,9 @@ struct Cycle {
 const MISSION_MODE: ModeKind = ModeKind::Mission;
 
 /// A flight log: each unbroken run of `MISSION` cycles is one experiment.
-pub fn from_log(label: &str, bytes: &[u8], vehicle: &Vehicle) -> anyhow::Result<Loaded> {
-    let log = read_log(bytes).context("not a readable flight log")?;
+pub fn from_log(label: &str, bytes: &[u8], vehicle: &Vehicle) -> Result<Loaded, InputError> {
+    let log = read_log(bytes)
+        .map_err(|e| InputError::new(format!("not a readable flight log: {}", causes(&e))))?;
     let mut notes = Vec::new();
     match &log.end {
         LogEnd::Complete => {}
@@ -78,7 +152,7 @@ pub fn from_log(label: &str, bytes: &[u8], vehicle: &Vehicle) -> anyhow::Result<
     }
     let mut cycles = Vec::new();
     for (n, m) in log.topic("cycle").enumerate() {
-        cycles.push(cycle(&m.value).with_context(|| format!("`cycle` message {n}"))?);
+        cycles.push(cycle(&m.value).map_err(|e| e.context(format_args!("`cycle` message {n}")))?);
     }
     if cycles.is_empty() {
         bail!("the log has no `cycle` messages (is it a sepiida flight log?)");
@@ -122,47 +196,48 @@ pub fn from_log(label: &str, bytes: &[u8], vehicle: &Vehicle) -> anyhow::Result<
 }
 
 /// The fields of one `cycle` record.
-fn cycle(v: &Value) -> anyhow::Result<Cycle> {
+fn cycle(v: &Value) -> Result<Cycle, InputError> {
     let t_s = number(v, "/t_s", "t_s")?;
-    let mode = v
-        .pointer("/mode")
-        .ok_or_else(|| anyhow!("field `mode` is missing"))?;
-    // The log writes a mode by its serde name; an unknown one says which are known.
-    let mode: ModeKind =
-        serde_json::from_value(mode.clone()).map_err(|e| anyhow!("field `mode`: {e}"))?;
-    Ok(Cycle {
-        t_s,
-        pitch_rad: number(v, "/pitch/pitch_rad", "pitch.pitch_rad")?,
-        rate_rad_s: number(v, "/pitch/rate_rad_s", "pitch.rate_rad_s")?,
-        depth_m: number(v, "/depth/depth_m", "depth.depth_m")?,
-        mass_command_m: number(v, "/mass_command_m", "mass_command_m")?,
-        mass_position_m: optional(v, "/mass_position_m", "mass_position_m")?,
-        bladder_command_m3: number(v, "/bladder_command_m3", "bladder_command_m3")?,
-        bladder_volume_m3: optional(v, "/bladder_volume_m3", "bladder_volume_m3")?,
-        mode,
-    })
-    .map_err(|e: anyhow::Error| e.context(format!("t = {t_s} s")))
+    let fields = || -> Result<Cycle, InputError> {
+        let Some(mode) = v.pointer("/mode") else {
+            bail!("field `mode` is missing");
+        };
+        // The log writes a mode by its serde name; an unknown one says which are known.
+        let mode: ModeKind = serde_json::from_value(mode.clone())
+            .map_err(|e| InputError::new(format!("field `mode`: {e}")))?;
+        Ok(Cycle {
+            t_s,
+            pitch_rad: number(v, "/pitch/pitch_rad", "pitch.pitch_rad")?,
+            rate_rad_s: number(v, "/pitch/rate_rad_s", "pitch.rate_rad_s")?,
+            depth_m: number(v, "/depth/depth_m", "depth.depth_m")?,
+            mass_command_m: number(v, "/mass_command_m", "mass_command_m")?,
+            mass_position_m: optional(v, "/mass_position_m", "mass_position_m")?,
+            bladder_command_m3: number(v, "/bladder_command_m3", "bladder_command_m3")?,
+            bladder_volume_m3: optional(v, "/bladder_volume_m3", "bladder_volume_m3")?,
+            mode,
+        })
+    };
+    fields().map_err(|e| e.context(format_args!("t = {t_s} s")))
 }
 
-fn number(v: &Value, pointer: &str, name: &str) -> anyhow::Result<f64> {
+fn number(v: &Value, pointer: &str, name: &str) -> Result<f64, InputError> {
     match v.pointer(pointer) {
         None => bail!("field `{name}` is missing"),
-        Some(x) => x
-            .as_f64()
-            .filter(|x| x.is_finite())
-            .ok_or_else(|| anyhow!("field `{name}` = {x}: must be a finite number")),
+        Some(x) => x.as_f64().filter(|x| x.is_finite()).ok_or_else(|| {
+            InputError::new(format!("field `{name}` = {x}: must be a finite number"))
+        }),
     }
 }
 
 /// A field that may be null (a device that does not report it): NaN then.
-fn optional(v: &Value, pointer: &str, name: &str) -> anyhow::Result<f64> {
+fn optional(v: &Value, pointer: &str, name: &str) -> Result<f64, InputError> {
     match v.pointer(pointer) {
         None | Some(Value::Null) => Ok(f64::NAN),
         Some(_) => number(v, pointer, name),
     }
 }
 
-fn experiment(label: String, run: &[Cycle], vehicle: &Vehicle) -> anyhow::Result<Experiment> {
+fn experiment(label: String, run: &[Cycle], vehicle: &Vehicle) -> Result<Experiment, InputError> {
     let first = &run[0];
     let mass = |c: &Cycle| c.mass_position_m;
     let has_mass = run.iter().any(|c| mass(c).is_finite());
@@ -193,7 +268,7 @@ fn experiment(label: String, run: &[Cycle], vehicle: &Vehicle) -> anyhow::Result
         },
         label,
     };
-    e.validate()?;
+    e.validate().map_err(|e| InputError::new(causes(&e)))?;
     Ok(e)
 }
 
@@ -205,15 +280,15 @@ mass_position_cm, bladder_command_cm3, depth_m (optional)";
 /// an empty field or `nan` in a measured column is a missing sample. Without
 /// `bladder_command_cm3` the bladder stays at the vehicle file's neutral volume; without
 /// `depth_m` the vehicle is at 1 m.
-pub fn from_csv(label: &str, text: &str, vehicle: &Vehicle) -> anyhow::Result<Experiment> {
+pub fn from_csv(label: &str, text: &str, vehicle: &Vehicle) -> Result<Experiment, InputError> {
     let mut lines = text
         .lines()
         .enumerate()
         .map(|(i, l)| (i + 1, l.trim()))
         .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
-    let (_, header) = lines
-        .next()
-        .ok_or_else(|| anyhow!("no header line; expected the columns {CSV_COLUMNS}"))?;
+    let Some((_, header)) = lines.next() else {
+        bail!("no header line; expected the columns {CSV_COLUMNS}");
+    };
     let names: Vec<String> = header.split(',').map(|s| s.trim().to_string()).collect();
     let known = [
         "t_s",
@@ -266,7 +341,9 @@ pub fn from_csv(label: &str, text: &str, vehicle: &Vehicle) -> anyhow::Result<Ex
                     .ok()
                     .filter(|x| x.is_finite())
                     .ok_or_else(|| {
-                        anyhow!("line {line}, column `{name}`: {f:?} is not a finite number")
+                        InputError::new(format!(
+                            "line {line}, column `{name}`: {f:?} is not a finite number"
+                        ))
                     })?
             };
             row.push(x);
@@ -328,6 +405,6 @@ pub fn from_csv(label: &str, text: &str, vehicle: &Vehicle) -> anyhow::Result<Ex
         pitch_rate_rad_s: series("pitch_rate_deg_s", deg),
         mass_position_m: mass,
     };
-    e.validate()?;
+    e.validate().map_err(|e| InputError::new(causes(&e)))?;
     Ok(e)
 }
