@@ -11,7 +11,10 @@ use std::path::{Path, PathBuf};
 use numpy::IntoPyArray;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use sepiida_sweep::{MemberResult, ResultsWriter, Shard, Spec, merge, read_results, run_with};
+use sepiida_sweep::output::series_path;
+use sepiida_sweep::{
+    MemberResult, ResultsWriter, SeriesWriter, Shard, Spec, merge, read_results, run_with,
+};
 
 use crate::Failure;
 
@@ -219,10 +222,19 @@ pub fn sweep<'py>(
             ),
             None => None,
         };
+        // With [series] in the spec, the decimated series go beside the results file.
+        let mut series = match &out {
+            Some(path) => SeriesWriter::create(&spec, shard, &series_path(path))
+                .map_err(|e| Failure::Io(e.to_string()))?,
+            None => None,
+        };
         let mut columns = Columns::new(&spec);
         run_with(&spec, shard, threads, &|_| {}, |rows| {
             if let Some(w) = writer.as_mut() {
                 w.write(&spec, rows)?;
+            }
+            if let Some(s) = series.as_mut() {
+                s.write(rows)?;
             }
             columns.push(rows);
             Ok::<(), sepiida_sweep::OutputError>(())
@@ -230,6 +242,9 @@ pub fn sweep<'py>(
         .map_err(|e| Failure::Io(e.to_string()))?;
         if let Some(w) = writer {
             w.close().map_err(|e| Failure::Io(e.to_string()))?;
+        }
+        if let Some(s) = series {
+            s.close().map_err(|e| Failure::Io(e.to_string()))?;
         }
         Ok((spec, columns))
     })?;

@@ -139,3 +139,20 @@ def test_equals_sees_one_changed_bit(whole):
     )
     assert not rows.equals(other)
     assert rows.equals(sepiida.SweepResult(**{**rows.__dict__, "columns": dict(rows.columns)}))
+
+
+def test_series_file_is_the_clis(small_spec, cli, tmp_path):
+    # The same spec with [series]: Python's out= writes series.parquet beside the results,
+    # byte for byte the CLI's.
+    spec = tmp_path / "with-series.toml"
+    spec.write_text(
+        small_spec.read_text() + '\n[series]\nevery_s = 2.0\ncolumns = ["pitch_deg"]\n'
+    )
+    py_dir = tmp_path / "py"
+    py_dir.mkdir()
+    sepiida.sweep(spec, out=py_dir / "results.parquet", threads=2)
+    cli_dir = tmp_path / "cli"
+    run_cli(cli, "sweep", str(spec), "--out", str(cli_dir), "--no-plots")
+    py_series = (py_dir / "series.parquet").read_bytes()
+    assert len(py_series) > 1000
+    assert py_series == (cli_dir / "series.parquet").read_bytes()

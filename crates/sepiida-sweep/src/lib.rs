@@ -29,7 +29,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use rayon::prelude::*;
 
 pub use member::{MemberResult, Outcome, run_member};
-pub use output::{OutputError, ROW_GROUP, ResultsWriter, merge, read_results};
+pub use output::{OutputError, ROW_GROUP, ResultsWriter, SeriesWriter, merge, read_results};
 pub use plan::{Member, Shard, plan, plan_shard};
 pub use spec::{Spec, SpecError};
 
@@ -38,7 +38,8 @@ pub use spec::{Spec, SpecError};
 pub const BATCH: usize = 2 * sepiida_sim::LANES;
 
 /// Run `shard` of the sweep on `threads` threads (None: one per core) and write its rows to
-/// `out`. `progress` is called with the number of members done after each one finishes
+/// `out` (and, with `[series]`, each member's decimated series to
+/// [`output::series_path`]`(out)`). `progress` is called with the number of members done after each one finishes
 /// (from the worker threads). Failing members are rows with their error; only trouble with
 /// the output file stops the sweep. Returns the number of members run.
 pub fn run(
@@ -49,10 +50,18 @@ pub fn run(
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<u64, OutputError> {
     let mut writer = ResultsWriter::create(spec, shard, out)?;
+    let mut series = SeriesWriter::create(spec, shard, &output::series_path(out))?;
     let n = run_with(spec, shard, threads, progress, |rows| {
-        writer.write(spec, rows)
+        writer.write(spec, rows)?;
+        match &mut series {
+            Some(s) => s.write(rows),
+            None => Ok(()),
+        }
     })?;
     writer.close()?;
+    if let Some(s) = series {
+        s.close()?;
+    }
     Ok(n)
 }
 

@@ -9,7 +9,7 @@ use sepiida_sim::{Scenario, Simulation};
 use toml::Table;
 
 use crate::plan::Member;
-use crate::spec::{Base, Metric, MetricKind, Spec, Target, set_number};
+use crate::spec::{Base, Metric, MetricKind, Series, Spec, Target, set_number};
 
 /// What a member that ran gives.
 #[derive(Debug, Clone, PartialEq)]
@@ -29,6 +29,9 @@ pub struct Outcome {
     pub time_outside_envelope_s: Option<f64>,
     /// The spec's metrics, in its order.
     pub metrics: Vec<f64>,
+    /// The decimated time series (`[series]`), row after row of the kept columns; empty
+    /// without `[series]` (and in rows read back from a results file, which holds none).
+    pub series: Vec<f64>,
 }
 
 /// One row of the results: a member and what it gave, or why it failed.
@@ -112,10 +115,7 @@ fn run_members_inner(spec: &Spec, members: &[Member], reference: &Scenario) -> V
         sims.push(p.sim);
         rows.push((p.vehicle, p.rest_pitch));
     }
-    let mut accs: Vec<Accumulator> = sims
-        .iter()
-        .map(|_| Accumulator::new(&spec.metrics))
-        .collect();
+    let mut accs: Vec<Accumulator> = sims.iter().map(|_| Accumulator::new(spec)).collect();
     let mut row = Vec::with_capacity(spec.columns.len());
     let results = sepiida_sim::run_batch(&mut sims, reference, |k, s| {
         let (vehicle, rest_pitch) = &rows[k];
@@ -140,7 +140,7 @@ fn run_members_inner(spec: &Spec, members: &[Member], reference: &Scenario) -> V
         .collect()
 }
 
-fn scenario_outcome(summary: &sepiida_sim::Summary, acc: Accumulator) -> Outcome {
+fn scenario_outcome(summary: &sepiida_sim::Summary, mut acc: Accumulator) -> Outcome {
     Outcome {
         end: summary.stop.to_string(),
         end_time_s: summary.duration_s,
@@ -148,6 +148,7 @@ fn scenario_outcome(summary: &sepiida_sim::Summary, acc: Accumulator) -> Outcome
         abort_time_s: None,
         max_depth_m: acc.max_depth_m,
         time_outside_envelope_s: Some(summary.time_outside_envelope_s),
+        series: std::mem::take(&mut acc.series),
         metrics: acc.finish(),
     }
 }
@@ -211,7 +212,7 @@ fn run_inner(spec: &Spec, member: &Member) -> Result<Outcome, String> {
     let base_text =
         |doc: &Table| toml::to_string(base_doc.as_ref().unwrap_or(doc)).map_err(|e| e.to_string());
 
-    let mut acc = Accumulator::new(&spec.metrics);
+    let mut acc = Accumulator::new(spec);
     match &spec.base {
         Base::Scenario { doc, .. } => {
             let scenario = Scenario::from_toml_str(&base_text(doc)?, &vehicle)
@@ -235,6 +236,7 @@ fn run_inner(spec: &Spec, member: &Member) -> Result<Outcome, String> {
                 abort_time_s: None,
                 max_depth_m: acc.max_depth_m,
                 time_outside_envelope_s: Some(summary.time_outside_envelope_s),
+                series: std::mem::take(&mut acc.series),
                 metrics: acc.finish(),
             })
         }
@@ -299,13 +301,14 @@ fn run_inner(spec: &Spec, member: &Member) -> Result<Outcome, String> {
                 abort_time_s: abort.map(|a| a.1),
                 max_depth_m: acc.max_depth_m,
                 time_outside_envelope_s: Some(outside_s),
+                series: std::mem::take(&mut acc.series),
                 metrics: acc.finish(),
             })
         }
     }
 }
 
-/// The metrics' running values.
+/// The metrics' running values, and the kept samples of `[series]`.
 struct Accumulator<'a> {
     metrics: &'a [Metric],
     /// Per metric: the running value (last, min, max, sum or sum of squares).
@@ -313,10 +316,18 @@ struct Accumulator<'a> {
     /// Per metric: how many samples counted.
     count: Vec<u64>,
     max_depth_m: f64,
+    series_spec: Option<&'a Series>,
+    /// Kept samples, row after row.
+    series: Vec<f64>,
+    /// Time of the first sample, and how many `every_s` intervals after it the next kept
+    /// sample is due (a product, never a running sum: no drift over long runs).
+    series_start_s: f64,
+    series_next: u64,
 }
 
 impl<'a> Accumulator<'a> {
-    fn new(metrics: &'a [Metric]) -> Self {
+    fn new(spec: &'a Spec) -> Self {
+        let metrics = &spec.metrics[..];
         let value = metrics
             .iter()
             .map(|m| match m.kind {
@@ -330,12 +341,37 @@ impl<'a> Accumulator<'a> {
             value,
             count: vec![0; metrics.len()],
             max_depth_m: f64::NEG_INFINITY,
+            series_spec: spec.series.as_ref(),
+            series: Vec::new(),
+            series_start_s: f64::NAN,
+            series_next: 0,
         }
+    }
+
+    /// Keep `row` if a `[series]` sample is due: the first one, then the first at or after
+    /// each multiple of `every_s` from it (a nanosecond's slack for the round-off in
+    /// sample times that are meant to land on the multiple).
+    #[inline]
+    fn keep(&mut self, row: &[f64]) {
+        let Some(s) = self.series_spec else {
+            return;
+        };
+        let t = row[0];
+        if self.series_next == 0 {
+            self.series_start_s = t;
+        } else if t < self.series_start_s + (self.series_next as f64 - 1e-9) * s.every_s {
+            return;
+        }
+        self.series.extend(s.columns.iter().map(|&c| row[c]));
+        // The next multiple strictly after this sample.
+        let passed = ((t - self.series_start_s) / s.every_s + 1e-9).floor();
+        self.series_next = (passed.max(0.0) as u64 + 1).max(self.series_next + 1);
     }
 
     #[inline]
     fn push(&mut self, row: &[f64], depth_m: f64) {
         self.max_depth_m = self.max_depth_m.max(depth_m);
+        self.keep(row);
         for ((m, v), n) in self
             .metrics
             .iter()

@@ -4,7 +4,7 @@
 //! same bytes.
 
 use std::fs::File;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use arrow_array::builder::{Float64Builder, StringBuilder, UInt64Builder};
@@ -156,6 +156,25 @@ pub fn to_batch(spec: &Spec, rows: &[MemberResult]) -> RecordBatch {
     RecordBatch::try_new(schema(spec), columns).expect("columns match the schema")
 }
 
+/// The writer settings of every file of a sweep: the spec and the member count (and the
+/// shard, for a shard's file) in the metadata.
+fn properties(spec: &Spec, shard: Shard, max_row_group: usize) -> WriterProperties {
+    let mut meta = vec![
+        KeyValue::new(META_SPEC.to_string(), spec.text.clone()),
+        KeyValue::new(META_MEMBERS.to_string(), spec.members.to_string()),
+    ];
+    if shard != Shard::ALL {
+        meta.push(KeyValue::new(META_SHARD.to_string(), shard.to_string()));
+    }
+    WriterProperties::builder()
+        // A fixed writer name: the bytes must not change with the library's version
+        // string between a shard run and a merge on another machine.
+        .set_created_by("sepiida-sweep".to_string())
+        .set_max_row_group_size(max_row_group)
+        .set_key_value_metadata(Some(meta))
+        .build()
+}
+
 /// Writes rows in member order, one row group per [`ROW_GROUP`] rows.
 pub struct ResultsWriter {
     writer: ArrowWriter<File>,
@@ -166,20 +185,7 @@ impl ResultsWriter {
     /// Create `path` for the results of `shard` of `spec` (the whole sweep: no shard mark).
     pub fn create(spec: &Spec, shard: Shard, path: &Path) -> Result<Self, OutputError> {
         let file = File::create(path).map_err(|e| file_err(path, e))?;
-        let mut meta = vec![
-            KeyValue::new(META_SPEC.to_string(), spec.text.clone()),
-            KeyValue::new(META_MEMBERS.to_string(), spec.members.to_string()),
-        ];
-        if shard != Shard::ALL {
-            meta.push(KeyValue::new(META_SHARD.to_string(), shard.to_string()));
-        }
-        let props = WriterProperties::builder()
-            // A fixed writer name: the bytes must not change with the library's version
-            // string between a shard run and a merge on another machine.
-            .set_created_by("sepiida-sweep".to_string())
-            .set_max_row_group_size(ROW_GROUP)
-            .set_key_value_metadata(Some(meta))
-            .build();
+        let props = properties(spec, shard, ROW_GROUP);
         let writer =
             ArrowWriter::try_new(file, schema(spec), Some(props)).map_err(|e| file_err(path, e))?;
         Ok(ResultsWriter {
@@ -303,6 +309,7 @@ fn decode(spec: &Spec, b: &RecordBatch, out: &mut Vec<MemberResult>) {
                 max_depth_m: max_depth.value(r),
                 time_outside_envelope_s: opt_f(outside, r),
                 metrics: metrics.iter().map(|a| a.value(r)).collect(),
+                series: Vec::new(),
             }),
         };
         out.push(MemberResult {
@@ -350,10 +357,174 @@ pub fn merge(spec: &Spec, inputs: &[&Path], output: &Path) -> Result<u64, Output
         };
         return Err(file_err(output, problem));
     }
+    if spec.series.is_some() {
+        // Each shard's samples, read into its rows (the rows are sorted by member now).
+        for path in inputs {
+            read_series(spec, &series_path(path), &mut rows)?;
+        }
+    }
     let mut w = ResultsWriter::create(spec, Shard::ALL, output)?;
+    let mut sw = SeriesWriter::create(spec, Shard::ALL, &series_path(output))?;
     for chunk in rows.chunks(ROW_GROUP) {
         w.write(spec, chunk)?;
+        if let Some(sw) = &mut sw {
+            sw.write(chunk)?;
+        }
     }
     w.close()?;
+    if let Some(sw) = sw {
+        sw.close()?;
+    }
     Ok(rows.len() as u64)
+}
+
+/// Where the decimated series of a results file go: `results.parquet` →
+/// `series.parquet`, `results-shard-1-of-4.parquet` → `series-shard-1-of-4.parquet`; any
+/// other name gets `-series` before its extension.
+pub fn series_path(results: &Path) -> PathBuf {
+    let name = results
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let series = match name.strip_prefix("results") {
+        Some(rest) => format!("series{rest}"),
+        None => match name.rsplit_once('.') {
+            Some((stem, ext)) => format!("{stem}-series.{ext}"),
+            None => format!("{name}-series"),
+        },
+    };
+    results.with_file_name(series)
+}
+
+/// The series file's schema: `member`, then the kept columns by name (`time_s` first).
+pub fn series_schema(spec: &Spec) -> Option<SchemaRef> {
+    let s = spec.series.as_ref()?;
+    let mut fields = vec![Field::new("member", DataType::UInt64, false)];
+    for &c in &s.columns {
+        fields.push(Field::new(&spec.columns[c], DataType::Float64, false));
+    }
+    Some(Arc::new(Schema::new(fields)))
+}
+
+/// Writes the `[series]` samples of the members, in member order: one row per kept sample,
+/// one row group per [`ROW_GROUP`] members (so one run, any thread count and merged shards
+/// give the same bytes). Failed members have no rows.
+pub struct SeriesWriter {
+    writer: ArrowWriter<File>,
+    path: PathBuf,
+    schema: SchemaRef,
+    width: usize,
+}
+
+impl SeriesWriter {
+    /// Create `path` for the series of `shard` of `spec`; None when the spec keeps none.
+    pub fn create(spec: &Spec, shard: Shard, path: &Path) -> Result<Option<Self>, OutputError> {
+        let Some(schema) = series_schema(spec) else {
+            return Ok(None);
+        };
+        let file = File::create(path).map_err(|e| file_err(path, e))?;
+        // A row group holds all the samples of ROW_GROUP members, whatever their count.
+        let props = properties(spec, shard, usize::MAX);
+        let writer = ArrowWriter::try_new(file, schema.clone(), Some(props))
+            .map_err(|e| file_err(path, e))?;
+        Ok(Some(SeriesWriter {
+            writer,
+            path: path.to_path_buf(),
+            width: schema.fields().len() - 1,
+            schema,
+        }))
+    }
+
+    /// Append the series of `rows` (in member order) as one row group.
+    pub fn write(&mut self, rows: &[MemberResult]) -> Result<(), OutputError> {
+        let n: usize = rows
+            .iter()
+            .filter_map(|r| r.outcome.as_ref().ok())
+            .map(|o| o.series.len() / self.width)
+            .sum();
+        if n == 0 {
+            return Ok(());
+        }
+        let mut member = UInt64Builder::with_capacity(n);
+        let mut cols: Vec<Float64Builder> = (0..self.width)
+            .map(|_| Float64Builder::with_capacity(n))
+            .collect();
+        for r in rows {
+            let Ok(o) = &r.outcome else { continue };
+            for sample in o.series.chunks_exact(self.width) {
+                member.append_value(r.member);
+                for (b, v) in cols.iter_mut().zip(sample) {
+                    b.append_value(*v);
+                }
+            }
+        }
+        let mut columns: Vec<ArrayRef> = vec![Arc::new(member.finish())];
+        columns.extend(cols.iter_mut().map(|b| Arc::new(b.finish()) as ArrayRef));
+        let batch =
+            RecordBatch::try_new(self.schema.clone(), columns).expect("columns match the schema");
+        self.writer
+            .write(&batch)
+            .and_then(|_| self.writer.flush())
+            .map_err(|e| file_err(&self.path, e))
+    }
+
+    /// Finish the file.
+    pub fn close(self) -> Result<(), OutputError> {
+        self.writer
+            .close()
+            .map(|_| ())
+            .map_err(|e| file_err(&self.path, e))
+    }
+}
+
+/// Read the series file at `path` back into `rows` (matched by member index; rows of
+/// members that are not in `rows` are an error).
+pub fn read_series(spec: &Spec, path: &Path, rows: &mut [MemberResult]) -> Result<(), OutputError> {
+    let Some(schema) = series_schema(spec) else {
+        return Ok(());
+    };
+    let bad = |m: String| file_err(path, m);
+    let file = File::open(path).map_err(|e| file_err(path, e))?;
+    let builder = ParquetRecordBatchReaderBuilder::try_new(file).map_err(|e| file_err(path, e))?;
+    if builder.schema().fields() != schema.fields() {
+        return Err(bad(
+            "its columns are not those of this spec's [series]".into()
+        ));
+    }
+    let reader = builder.build().map_err(|e| file_err(path, e))?;
+    // Rows are in member order, so the member of each sample is found by a forward scan.
+    let mut at = 0;
+    for batch in reader {
+        let b = batch.map_err(|e| file_err(path, e))?;
+        let member = b
+            .column(0)
+            .as_any()
+            .downcast_ref::<UInt64Array>()
+            .expect("schema");
+        let cols: Vec<&Float64Array> = (1..b.num_columns())
+            .map(|i| {
+                b.column(i)
+                    .as_any()
+                    .downcast_ref::<Float64Array>()
+                    .expect("schema")
+            })
+            .collect();
+        for r in 0..b.num_rows() {
+            let m = member.value(r);
+            while at < rows.len() && rows[at].member < m {
+                at += 1;
+            }
+            let Some(Ok(o)) = rows
+                .get_mut(at)
+                .filter(|row| row.member == m)
+                .map(|row| row.outcome.as_mut())
+            else {
+                return Err(bad(format!(
+                    "has samples of member {m}, which is not a member that ran in the results"
+                )));
+            };
+            o.series.extend(cols.iter().map(|c| c.value(r)));
+        }
+    }
+    Ok(())
 }

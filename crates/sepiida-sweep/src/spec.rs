@@ -186,6 +186,20 @@ pub struct Spec {
     pub metrics: Vec<Metric>,
     /// The time-series columns that metrics may name.
     pub columns: Vec<String>,
+    /// The decimated time series to keep per member (`[series]`), if any.
+    pub series: Option<Series>,
+}
+
+/// `[series]`: each member's time series, decimated, written beside the results
+/// (`series.parquet`: one row per kept sample, the member's index first).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Series {
+    /// Keep a sample every this many seconds (the first sample, then the first at or after
+    /// each multiple of it from there).
+    pub every_s: f64,
+    /// Indices into [`Spec::columns`] of the columns kept, in the spec's order; `time_s` is
+    /// always the first.
+    pub columns: Vec<usize>,
 }
 
 /// The columns a SITL member's metrics may name (truth and the flight software's view).
@@ -213,6 +227,14 @@ struct SpecFile {
     parameters: Vec<ParameterSection>,
     #[serde(default, rename = "metric")]
     metrics: Vec<MetricSection>,
+    series: Option<SeriesSection>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SeriesSection {
+    every_s: f64,
+    columns: Vec<String>,
 }
 
 #[derive(Deserialize)]
@@ -542,6 +564,43 @@ impl Spec {
             });
         }
 
+        let series = match &file.series {
+            None => None,
+            Some(t) => {
+                if !(t.every_s.is_finite() && t.every_s > 0.0) {
+                    return Err(bad(
+                        "series.every_s",
+                        format!("{}: allowed is a time > 0 s", t.every_s),
+                    ));
+                }
+                if t.columns.is_empty() {
+                    return Err(bad(
+                        "series.columns",
+                        format!(
+                            "empty: name at least one of {} (time_s is always kept)",
+                            columns.join(", ")
+                        ),
+                    ));
+                }
+                let mut kept = vec![0];
+                for (i, c) in t.columns.iter().enumerate() {
+                    let k = columns.iter().position(|x| x == c).ok_or_else(|| {
+                        bad(
+                            &format!("series.columns[{i}]"),
+                            format!("{c:?} is not a column; allowed are {}", columns.join(", ")),
+                        )
+                    })?;
+                    if !kept.contains(&k) {
+                        kept.push(k);
+                    }
+                }
+                Some(Series {
+                    every_s: t.every_s,
+                    columns: kept,
+                })
+            }
+        };
+
         Ok(Spec {
             text: text.to_string(),
             origin: origin.to_string(),
@@ -556,6 +615,7 @@ impl Spec {
             parameters,
             metrics,
             columns,
+            series,
         })
     }
 }

@@ -93,6 +93,13 @@ pub fn run(a: SweepArgs) -> Result<ExitCode, Failure> {
         n as f64 / wall.max(1e-9),
         file.display()
     );
+    if let Some(series) = &spec.series {
+        println!(
+            "each member's series (every {} s) → {}",
+            series.every_s,
+            sepiida_sweep::output::series_path(&file).display()
+        );
+    }
     if shard != Shard::ALL {
         println!(
             "shard {shard}: members {}..{}; join the shards with `sepiida sweep merge`",
@@ -115,6 +122,12 @@ fn merge(m: MergeArgs) -> Result<ExitCode, Failure> {
         inputs.len(),
         file.display()
     );
+    if spec.series.is_some() {
+        println!(
+            "their series → {}",
+            sepiida_sweep::output::series_path(&file).display()
+        );
+    }
     report(&spec, &file, &out_dir, !m.no_plots)
 }
 

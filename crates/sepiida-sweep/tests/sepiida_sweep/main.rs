@@ -5,4 +5,5 @@ mod common;
 mod determinism;
 mod methods;
 mod metrics;
+mod series;
 mod spec_errors;
