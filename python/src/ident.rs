@@ -419,23 +419,17 @@ fn result<'py>(py: Python<'py>, input: &Input, f: &GliderFit) -> PyResult<Bound<
     // Matrices row by row (nalgebra stores them column by column); the wrapper reshapes them.
     out.set_item(
         "correlation",
-        report.correlation.as_ref().map(|m| {
-            m.transpose()
-                .iter()
-                .copied()
-                .collect::<Vec<f64>>()
-                .into_pyarray(py)
-        }),
+        report
+            .correlation
+            .as_ref()
+            .map(|m| sepiida_ident::row_major(m).into_pyarray(py)),
     )?;
     out.set_item(
         "covariance",
-        report.covariance.as_ref().map(|m| {
-            m.transpose()
-                .iter()
-                .copied()
-                .collect::<Vec<f64>>()
-                .into_pyarray(py)
-        }),
+        report
+            .covariance
+            .as_ref()
+            .map(|m| sepiida_ident::row_major(m).into_pyarray(py)),
     )?;
     let c = &report.constraint;
     out.set_item("condition_number", c.condition_number)?;

@@ -125,13 +125,9 @@ fn result_dict<'py>(
     // Row by row (nalgebra stores column by column); the wrapper reshapes it.
     out.set_item(
         "correlation",
-        r.correlation.as_ref().map(|m| {
-            m.transpose()
-                .iter()
-                .copied()
-                .collect::<Vec<f64>>()
-                .into_pyarray(py)
-        }),
+        r.correlation
+            .as_ref()
+            .map(|m| sepiida_ident::row_major(m).into_pyarray(py)),
     )?;
     out.set_item("condition_number", r.condition_number)?;
     out.set_item("max_abs_correlation", r.max_correlation.0)?;

@@ -312,6 +312,12 @@ pub fn fit<M: ResidualModel>(
 }
 
 /// The uncertainty report of a given parameter vector (normally an optimum): residuals,
+/// A matrix's entries row by row (nalgebra keeps them column by column), for readers that
+/// expect C order, such as numpy.
+pub fn row_major(m: &DMatrix<f64>) -> Vec<f64> {
+    m.transpose().as_slice().to_vec()
+}
+
 /// σ, covariance, correlations and the constraint verdict. `at_bound` marks the free
 /// parameters held on a bound (left out of the covariance); `sqrt_w` are the square roots of
 /// the weights.

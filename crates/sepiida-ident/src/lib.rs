@@ -53,7 +53,7 @@ pub mod vehicle;
 pub use error::{FitError, ModelError, SettingError};
 pub use fit::{
     BoundSide, Constraint, FitOptions, FitReport, FittedParameter, Termination, Verdict, fit,
-    uncertainty_at,
+    row_major, uncertainty_at,
 };
 pub use model::{ResidualModel, forward_difference_jacobian};
 pub use param::Parameter;
