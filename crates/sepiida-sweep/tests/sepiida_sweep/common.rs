@@ -34,3 +34,12 @@ pub fn spec_in(dir: &std::path::Path, text: &str) -> Spec {
     std::fs::write(&path, text).unwrap();
     Spec::from_file(&path).unwrap_or_else(|e| panic!("{e}"))
 }
+
+/// The repository's yo-2-8m mission, copied into `dir` as `yo.toml` (for SITL specs).
+pub fn yo_mission(dir: &std::path::Path) {
+    let mission = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../missions/yo-2-8m.toml"),
+    )
+    .unwrap();
+    std::fs::write(dir.join("yo.toml"), mission).unwrap();
+}

@@ -5,7 +5,7 @@ use sepiida_model::{PAPER_VEHICLE_TOML, Vehicle, idx};
 use sepiida_sim::{Scenario, Simulation};
 use sepiida_sweep::{Shard, read_results, run};
 
-use crate::common::{scratch, short_scenario, spec_in};
+use crate::common::{scratch, short_scenario, spec_in, yo_mission};
 
 #[test]
 fn metrics_are_those_of_a_direct_run_and_bad_members_are_rows_with_errors() {
@@ -112,11 +112,7 @@ column = "speed_m_s"
 #[test]
 fn a_sitl_member_flies_the_mission_with_its_own_parameters() {
     let dir = scratch("sitl");
-    let mission = std::fs::read_to_string(
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../missions/yo-2-8m.toml"),
-    )
-    .unwrap();
-    std::fs::write(dir.join("yo.toml"), mission).unwrap();
+    yo_mission(&dir);
     let spec = spec_in(
         &dir,
         r#"
@@ -151,11 +147,7 @@ column = "depth_estimate_m"
 #[test]
 fn a_sitl_member_counts_its_time_outside_the_envelope() {
     let dir = scratch("sitl-envelope");
-    let mission = std::fs::read_to_string(
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../missions/yo-2-8m.toml"),
-    )
-    .unwrap();
-    std::fs::write(dir.join("yo.toml"), mission).unwrap();
+    yo_mission(&dir);
     // The same 60 s of the yo with the fit's envelope at 4.5°, 6° and 89°. The planned glide
     // is at α ≈ 4.2° (a tighter envelope fails the mission check); the flown one strays
     // beyond 4.5° most of the time and beyond 6° in the turns. Only while it starts from

@@ -4,81 +4,22 @@
 //! it, download the log and read it back.
 
 use std::fs;
-use std::io::{BufRead, BufReader};
 use std::path::Path;
-use std::process::{Child, Command, Output, Stdio};
-use std::sync::mpsc;
+use std::process::{Command, Output, Stdio};
 use std::time::Duration;
 
 use sepiida_log::read_log;
 
 use crate::common::*;
+use crate::fly::Fly;
 const MISSION: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
     "/../../missions/pitch-sine-pid.toml"
 );
 
-/// A `sepiida fly --sim` process, killed when dropped.
-struct Fly {
-    child: Child,
-    addr: String,
-}
-
-impl Fly {
-    fn start(data_dir: &Path, extra: &[&str]) -> Fly {
-        let mut child = Command::new(BIN)
-            .args([
-                "fly",
-                "--sim",
-                "--listen",
-                "127.0.0.1:0",
-                "--duration",
-                "60",
-            ])
-            .arg("--data-dir")
-            .arg(data_dir)
-            .args(extra)
-            .stdout(Stdio::piped())
-            .stderr(Stdio::inherit())
-            .spawn()
-            .expect("sepiida fly starts");
-        let stdout = child.stdout.take().unwrap();
-        // Read the announcement on a thread, so that a fly that never prints fails the
-        // test after a while instead of hanging it.
-        let (tx, rx) = mpsc::channel();
-        std::thread::spawn(move || {
-            let mut lines = BufReader::new(stdout).lines();
-            let first = lines.next();
-            let _ = tx.send(first);
-            // Keep draining, so that fly's summary never blocks on a full pipe.
-            for _ in lines {}
-        });
-        let line = match rx.recv_timeout(Duration::from_secs(30)) {
-            Ok(Some(Ok(line))) => line,
-            other => {
-                let _ = child.kill();
-                panic!("sepiida fly did not announce its address: {other:?}");
-            }
-        };
-        let addr = line
-            .strip_prefix("listening on ")
-            .unwrap_or_else(|| panic!("first line of fly is not `listening on ADDR`: {line:?}"))
-            .trim()
-            .to_string();
-        Fly { child, addr }
-    }
-
-    /// `sepiida gcs --vehicle <this> ARGS…`, run to its end.
-    fn gcs(&self, args: &[&str], cwd: &Path) -> Output {
-        gcs_at(&self.addr, args, cwd)
-    }
-}
-
-impl Drop for Fly {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
+/// The vehicle of these tests: `sepiida fly --sim` for at most a minute.
+fn fly(data_dir: &Path) -> Fly {
+    Fly::start(data_dir, &["--duration", "60"])
 }
 
 fn gcs_at(addr: &str, args: &[&str], cwd: &Path) -> Output {
@@ -133,7 +74,7 @@ fn closed_port() -> String {
 #[test]
 fn tune_a_gain_fly_a_mission_watch_it_abort_it_and_read_the_log_back() {
     let dir = Scratch::new("judge");
-    let fly = Fly::start(&dir.join("vehicle"), &[]);
+    let fly = fly(&dir.join("vehicle"));
 
     // Tune a gain; a value outside the range is refused with the vehicle's reason.
     let set = ok(&fly.gcs(&["param", "set", "PIT_KP", "0.35"], &dir));
@@ -258,7 +199,7 @@ fn tune_a_gain_fly_a_mission_watch_it_abort_it_and_read_the_log_back() {
 #[test]
 fn a_mission_the_vehicle_refuses_prints_its_reason() {
     let dir = Scratch::new("refused-mission");
-    let fly = Fly::start(&dir.join("vehicle"), &[]);
+    let fly = fly(&dir.join("vehicle"));
     // The mission is fine against the defaults (the local check passes), but the vehicle
     // now allows ±20° of pitch and the sine asks for ±30°.
     ok(&fly.gcs(&["param", "set", "PIT_LIMIT", "20"], &dir));

@@ -115,21 +115,7 @@ fn with_a_key_the_operator_on_any_port_keeps_its_link_under_an_unsigned_flood_fr
         dir.path(),
         &["--key", &key, "--duration", "9", "--gcs", "127.0.0.1:9"],
     );
-    let flood = Flood::start(&fly.addr);
-    // Long enough for the 16 ports to fill the table and empty the budget.
-    std::thread::sleep(Duration::from_millis(1500));
-    let status = fly.gcs(&["--key", &key, "status"], dir.path());
-    let param = fly.gcs(
-        &["--key", &key, "param", "set", "PIT_KD", "0.7"],
-        dir.path(),
-    );
-    let sent = flood.stop();
-    let summary = fly.wait();
-    let status = ok(&status);
-    assert!(status.contains("mode"), "{status}");
-    let param = ok(&param);
-    assert!(param.contains("0.7"), "{param}");
-    assert_the_flood_was_real(&summary, sent);
+    the_operator_gets_through_the_flood(fly, &dir, &["--key", &key]);
 }
 
 #[test]
@@ -142,11 +128,18 @@ fn without_a_key_the_configured_gcs_keeps_its_link_under_an_unsigned_flood_from_
         .unwrap()
         .to_string();
     let fly = Fly::start(dir.path(), &["--duration", "9", "--gcs", &gcs]);
+    the_operator_gets_through_the_flood(fly, &dir, &["--listen", &gcs]);
+}
+
+/// Under a 16-port flood of the vehicle, `gcs status` and `gcs param set` with the
+/// operator's `link` options still succeed, and the flood reached the vehicle.
+fn the_operator_gets_through_the_flood(fly: Fly, dir: &Scratch, link: &[&str]) {
     let flood = Flood::start(&fly.addr);
+    // Long enough for the 16 ports to fill the table and empty the budget.
     std::thread::sleep(Duration::from_millis(1500));
-    let status = fly.gcs(&["--listen", &gcs, "status"], dir.path());
+    let status = fly.gcs(&[link, &["status"]].concat(), dir.path());
     let param = fly.gcs(
-        &["--listen", &gcs, "param", "set", "PIT_KD", "0.7"],
+        &[link, &["param", "set", "PIT_KD", "0.7"]].concat(),
         dir.path(),
     );
     let sent = flood.stop();
