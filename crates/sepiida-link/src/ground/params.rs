@@ -225,6 +225,11 @@ impl Exchange for ParamGet {
 
 /// PARAM_SET, answered by PARAM_VALUE: the new value when accepted, the unchanged one
 /// plus a STATUSTEXT reason when refused.
+///
+/// A PARAM_VALUE of the name with another value and no reason is not taken as the answer
+/// at once: it may be an entry of a parameter list that the vehicle streamed before our
+/// PARAM_SET reached it. The set is refused with that value only if no PARAM_VALUE with
+/// the new value follows within the attempt's timeout (a stock vehicle refuses silently).
 #[derive(Debug, Clone)]
 pub struct ParamSet {
     target: Target,
@@ -232,6 +237,8 @@ pub struct ParamSet {
     name: String,
     value: f32,
     reason: Option<String>,
+    /// The last other value heard after our first PARAM_SET went out.
+    other: Option<f64>,
 }
 
 impl ParamSet {
@@ -243,7 +250,16 @@ impl ParamSet {
             name: name.to_string(),
             value: value as f32,
             reason: None,
+            other: None,
         }
+    }
+
+    fn refused(&self, current: Option<f64>) -> Option<Result<f64, GcsError>> {
+        Some(Err(GcsError::ParamRefused {
+            name: self.name.clone(),
+            current,
+            reason: self.reason.clone(),
+        }))
     }
 }
 
@@ -275,21 +291,25 @@ impl Exchange for ParamSet {
                 if p.param_value == self.value && self.reason.is_none() {
                     return Some(Ok(v));
                 }
-                return Some(Err(GcsError::ParamRefused {
-                    name: self.name.clone(),
-                    current: Some(v),
-                    reason: self.reason.clone(),
-                }));
+                if self.reason.is_some() {
+                    return self.refused(Some(v));
+                }
+                // Heard before our first PARAM_SET went out, it cannot be its answer.
+                if self.attempts.sent_s.is_some() {
+                    self.other = Some(v);
+                }
             }
+        }
+        // A reason and the unchanged value: the vehicle's refusal, whichever came first.
+        if self.reason.is_some() && self.other.is_some() {
+            return self.refused(self.other);
         }
         match self.attempts.due(now_s) {
             Due::Wait => None,
             // A reason without a value: the parameter does not exist there.
-            _ if self.reason.is_some() => Some(Err(GcsError::ParamRefused {
-                name: self.name.clone(),
-                current: None,
-                reason: self.reason.clone(),
-            })),
+            _ if self.reason.is_some() => self.refused(self.other),
+            // Another value and no new one within the timeout: refused silently.
+            _ if self.other.is_some() => self.refused(self.other),
             Due::GiveUp => Some(Err(self
                 .attempts
                 .no_answer(format!("setting {}", self.name)))),
@@ -309,6 +329,105 @@ impl Exchange for ParamSet {
                 }));
                 None
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::frame::{Auth, Frame};
+    use mavlink::{MavHeader, MavlinkVersion};
+
+    const TARGET: Target = Target {
+        system: 1,
+        component: 1,
+    };
+
+    fn value(name: &str, v: f32) -> Inbox {
+        Inbox {
+            frames: vec![Frame {
+                version: MavlinkVersion::V2,
+                header: MavHeader::default(),
+                message: MavMessage::PARAM_VALUE(PARAM_VALUE_DATA {
+                    param_value: v,
+                    param_count: 20,
+                    param_index: 3,
+                    param_id: chars(name),
+                    param_type: MavParamType::MAV_PARAM_TYPE_REAL32,
+                }),
+                auth: Auth::Unsigned,
+                signature: None,
+                clock_sync: false,
+            }],
+            texts: vec![],
+        }
+    }
+
+    fn sent_set(out: &[MavMessage]) -> bool {
+        out.iter().any(|m| matches!(m, MavMessage::PARAM_SET(_)))
+    }
+
+    #[test]
+    fn an_old_value_streamed_before_the_answer_is_not_taken_for_a_refusal() {
+        let mut set = ParamSet::new(TARGET, "PIT_KP", 0.35, Retry::default());
+        let mut out = Vec::new();
+        // A list entry already on its way when the set starts: ignored, the set goes out.
+        assert!(set.step(0.0, &value("PIT_KP", 0.3), &mut out).is_none());
+        assert!(sent_set(&out));
+        // Another one after it: still not the answer…
+        assert!(set.step(0.1, &value("PIT_KP", 0.3), &mut out).is_none());
+        // …the answer with the new value is.
+        let got = set.step(0.2, &value("PIT_KP", 0.35), &mut out);
+        assert_eq!(got.unwrap().unwrap(), value_from_wire(0.35));
+    }
+
+    #[test]
+    fn the_old_value_alone_until_the_timeout_is_a_silent_refusal() {
+        let mut set = ParamSet::new(TARGET, "PIT_KP", 0.35, Retry::default());
+        let mut out = Vec::new();
+        assert!(set.step(0.0, &Inbox::default(), &mut out).is_none());
+        assert!(set.step(0.1, &value("PIT_KP", 0.3), &mut out).is_none());
+        assert!(set.step(0.5, &Inbox::default(), &mut out).is_none());
+        out.clear();
+        match set.step(
+            Retry::default().timeout_s + 0.01,
+            &Inbox::default(),
+            &mut out,
+        ) {
+            Some(Err(GcsError::ParamRefused {
+                current, reason, ..
+            })) => {
+                assert_eq!(current, Some(value_from_wire(0.3)));
+                assert_eq!(reason, None);
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn a_reason_with_the_old_value_refuses_at_once() {
+        let mut set = ParamSet::new(TARGET, "PIT_KP", 9.0, Retry::default());
+        let mut out = Vec::new();
+        assert!(set.step(0.0, &Inbox::default(), &mut out).is_none());
+        // The value first, then the vehicle's reason in the next batch.
+        assert!(set.step(0.1, &value("PIT_KP", 0.3), &mut out).is_none());
+        let reason = Inbox {
+            frames: vec![],
+            texts: vec![StatusText {
+                severity: MavSeverity::MAV_SEVERITY_WARNING,
+                text: "`PIT_KP` = 9 is not allowed: allowed [0, 2]".into(),
+                t_s: 0.2,
+            }],
+        };
+        match set.step(0.2, &reason, &mut out) {
+            Some(Err(GcsError::ParamRefused {
+                current, reason, ..
+            })) => {
+                assert_eq!(current, Some(value_from_wire(0.3)));
+                assert!(reason.unwrap().contains("allowed [0, 2]"));
+            }
+            other => panic!("{other:?}"),
         }
     }
 }
