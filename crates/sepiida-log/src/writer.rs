@@ -98,6 +98,10 @@ struct Syncer {
     thread: Option<JoinHandle<()>>,
     completed: Arc<AtomicU64>,
     failed: Arc<AtomicU64>,
+    /// Syncs asked for (one per closed chunk), and how many of them the last completed sync
+    /// covered: every chunk closed before a sync starts is on the disk when it ends.
+    asked: Arc<AtomicU64>,
+    covered: Arc<AtomicU64>,
 }
 
 impl Syncer {
@@ -107,19 +111,28 @@ impl Syncer {
         let (tx, rx) = sync_channel::<()>(1);
         let completed = Arc::new(AtomicU64::new(0));
         let failed = Arc::new(AtomicU64::new(0));
-        let (c, f) = (completed.clone(), failed.clone());
+        let asked = Arc::new(AtomicU64::new(0));
+        let covered = Arc::new(AtomicU64::new(0));
+        let counts = SyncCounts {
+            done: completed.clone(),
+            bad: failed.clone(),
+            asked: asked.clone(),
+            covered: covered.clone(),
+        };
         let thread = std::thread::Builder::new()
             .name("log-fsync".into())
-            .spawn(move || Self::run(file, interval, rx, &c, &f))?;
+            .spawn(move || Self::run(file, interval, rx, &counts))?;
         Ok(Syncer {
             requests: Some(tx),
             thread: Some(thread),
             completed,
             failed,
+            asked,
+            covered,
         })
     }
 
-    fn run(file: File, interval: Duration, rx: Receiver<()>, done: &AtomicU64, bad: &AtomicU64) {
+    fn run(file: File, interval: Duration, rx: Receiver<()>, counts: &SyncCounts) {
         let mut last: Option<Instant> = None;
         while rx.recv().is_ok() {
             if let Some(wait) = last.map(|l| interval.saturating_sub(l.elapsed()))
@@ -129,15 +142,22 @@ impl Syncer {
             }
             // Requests that came while waiting are covered by this sync.
             while rx.try_recv().is_ok() {}
+            // Counted after the drain: a request counted later either found the channel
+            // empty (and is the next sync's) or full (and was drained above, or is pending).
+            let asked = counts.asked.load(Ordering::SeqCst);
             last = Some(Instant::now());
             match file.sync_data() {
-                Ok(()) => done.fetch_add(1, Ordering::Relaxed),
-                Err(_) => bad.fetch_add(1, Ordering::Relaxed),
+                Ok(()) => {
+                    counts.covered.store(asked, Ordering::SeqCst);
+                    counts.done.fetch_add(1, Ordering::Relaxed)
+                }
+                Err(_) => counts.bad.fetch_add(1, Ordering::Relaxed),
             };
         }
     }
 
     fn request(&self) {
+        self.asked.fetch_add(1, Ordering::SeqCst);
         if let Some(tx) = &self.requests {
             // Full: a sync is already pending and will cover this chunk too.
             let _ = tx.try_send(());
@@ -157,6 +177,14 @@ impl Drop for Syncer {
     fn drop(&mut self) {
         self.stop();
     }
+}
+
+/// The counters the sync thread keeps, shared with the writer.
+struct SyncCounts {
+    done: Arc<AtomicU64>,
+    bad: Arc<AtomicU64>,
+    asked: Arc<AtomicU64>,
+    covered: Arc<AtomicU64>,
 }
 
 /// A registered channel (one topic) of a [`FlightLogWriter`]. Only meaningful to the writer that
@@ -387,6 +415,19 @@ impl<W: Write + Seek> FlightLogWriter<W> {
             (
                 s.completed.load(Ordering::Relaxed),
                 s.failed.load(Ordering::Relaxed),
+            )
+        })
+    }
+
+    /// Closed chunks so far, and how many of them a completed background sync has put on the
+    /// disk (each sync covers every chunk closed before it started). Equal once the sync
+    /// thread has caught up, however slow the disk or busy the machine; this is what
+    /// "every closed chunk is synced" means, whatever the number of syncs it took.
+    pub fn background_sync_coverage(&self) -> (u64, u64) {
+        self.syncer.as_ref().map_or((0, 0), |s| {
+            (
+                s.asked.load(Ordering::SeqCst),
+                s.covered.load(Ordering::SeqCst),
             )
         })
     }

@@ -23,10 +23,13 @@
 //! A cycle that starts more than one period late is a host overrun: the deadlines it
 //! missed are skipped and counted, never made up by running cycles back to back (a burst
 //! would command the actuators at the wrong rate and hide the lateness). Each overrun is
-//! put down to one of two causes: the loop's own work (the last cycle or link work still
-//! running a period past the deadline), which bounded link work must never cause; or the
-//! host waking the loop late after it had finished its work in time (another process, the
-//! kernel, a virtual machine's steal time), which no program can rule out.
+//! put down to one of two causes: the loop's own work, when the loop's thread used more
+//! than a period of CPU time since the last cycle began (that cycle and the link work after
+//! it), which bounded link work must never cause; or the host, which ran something else
+//! while the loop was ready (another process, the kernel, a virtual machine's steal time)
+//! and which no program can rule out. The test is CPU time, not the wall clock, because on
+//! a busy machine a preempted cycle looks on the wall clock exactly like one that did too
+//! much ([`super::cpu_clock`]).
 //!
 //! With `--sim` the simulated clock advances one period per cycle, so after a skip the
 //! simulation runs behind the wall clock by the skipped periods (the summary counts them);
@@ -40,6 +43,7 @@ use sepiida_fsw::params::Registry;
 use sepiida_fsw::{CycleRecord, Event};
 use sepiida_link::{GliderMode, VehicleLink};
 
+use super::cpu_clock::thread_cpu_time;
 use super::data_dir::Storage;
 use super::files::ServedFiles;
 use super::net::{Datagram, MAX_QUEUE_AGE, Net, Peers};
@@ -71,9 +75,12 @@ pub struct LoopReport {
     pub cycles: u64,
     /// Cycles that started more than one period late.
     pub host_overruns: u64,
-    /// Those of them whose lateness the loop's own work caused: its last cycle or link work
-    /// ended more than a period after the deadline. The rest are late wake-ups.
+    /// Those of them whose lateness the loop's own work caused: its thread used more than a
+    /// period of CPU time since the cycle before began. The rest are the host's.
     pub work_overruns: u64,
+    /// The loop's own work in one period (the cycle and the link work until the next),
+    /// thread CPU time, worst.
+    pub work_cpu_worst: Duration,
     /// Deadlines skipped by those cycles.
     pub skipped_deadlines: u64,
     /// Latest start after its deadline (sleep jitter, or an overrun).
@@ -247,8 +254,9 @@ pub fn run<P: FlightTarget>(plant: &mut P, w: Wiring<'_>) -> LoopReport {
     let mut budget = Budget::default();
     let mut saved_params: Registry = plant.flight_software().params().clone();
     let mut telemetry: Vec<Vec<u8>> = Vec::with_capacity(64);
-    // When the loop's own work (a cycle, or link work between cycles) last ended.
-    let mut idle_since = start;
+    // The thread's CPU clock when the last cycle began: what it reads at the next one is the
+    // loop's own work in between (waiting for datagrams and sleeping cost next to none).
+    let mut cpu_mark = thread_cpu_time();
 
     loop {
         if end.is_some_and(|e| deadline >= e) {
@@ -272,22 +280,35 @@ pub fn run<P: FlightTarget>(plant: &mut P, w: Wiring<'_>) -> LoopReport {
                 break;
             };
             side.handle(plant, d, &mut budget);
-            idle_since = Instant::now();
         }
         if let Some(rest) = deadline.checked_duration_since(Instant::now()) {
             std::thread::sleep(rest);
         }
 
         let started = Instant::now();
+        let cpu_now = thread_cpu_time();
+        let own_work = cpu_now.saturating_sub(cpu_mark);
+        cpu_mark = cpu_now;
+        r.work_cpu_worst = r.work_cpu_worst.max(own_work);
         let late = started.saturating_duration_since(deadline);
         r.worst_start_late = r.worst_start_late.max(late);
         if late > period {
             r.host_overruns += 1;
-            if idle_since.saturating_duration_since(deadline) > period {
+            if own_work > period {
                 r.work_overruns += 1;
             }
             // Re-anchor on the deadline just before now: the next one is in the future.
             let skip = (late.as_nanos() / period.as_nanos().max(1)) as u64;
+            // With --duration, a skip that reaches its end skips the deadlines left and
+            // stops: every deadline of the run is flown or counted as skipped, once.
+            let left = end.map(|e| {
+                let span = e.saturating_duration_since(deadline).as_nanos();
+                span.div_ceil(period.as_nanos().max(1)) as u64
+            });
+            if let Some(left) = left.filter(|&left| skip >= left) {
+                r.skipped_deadlines += left;
+                break;
+            }
             r.skipped_deadlines += skip;
             deadline += period.saturating_mul(u32::try_from(skip).unwrap_or(u32::MAX));
         }
@@ -345,8 +366,7 @@ pub fn run<P: FlightTarget>(plant: &mut P, w: Wiring<'_>) -> LoopReport {
             storage.save_signing_timestamp(ts);
         }
 
-        idle_since = Instant::now();
-        let work = idle_since - started;
+        let work = started.elapsed();
         r.cycle_total += work;
         r.cycle_worst = r.cycle_worst.max(work);
         r.last = Some(rec);

@@ -40,6 +40,7 @@
 #![warn(missing_docs)]
 
 mod control;
+mod cpu_clock;
 mod data_dir;
 pub mod failure;
 mod files;

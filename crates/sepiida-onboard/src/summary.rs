@@ -73,7 +73,7 @@ pub fn text(i: &Inputs<'_>) -> String {
     line(
         "host overruns",
         format!(
-            "{} ({} from the loop's own work running late, {} from the host waking it late)",
+            "{} ({} from the loop's own work taking over a period of CPU time, {} from the host running something else)",
             r.host_overruns,
             r.work_overruns,
             r.host_overruns - r.work_overruns
@@ -90,10 +90,12 @@ pub fn text(i: &Inputs<'_>) -> String {
     line(
         "cycle time",
         format!(
-            "mean {}, worst {} (wall; link work per period worst {})",
+            "mean {}, worst {} (wall; link work per period worst {}; the loop's own work per \
+             period worst {} of thread CPU time)",
             ms(r.cycle_mean()),
             ms(r.cycle_worst),
-            ms(r.link_worst)
+            ms(r.link_worst),
+            ms(r.work_cpu_worst)
         ),
     );
     line(

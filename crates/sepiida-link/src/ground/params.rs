@@ -228,8 +228,10 @@ impl Exchange for ParamGet {
 ///
 /// A PARAM_VALUE of the name with another value and no reason is not taken as the answer
 /// at once: it may be an entry of a parameter list that the vehicle streamed before our
-/// PARAM_SET reached it. The set is refused with that value only if no PARAM_VALUE with
-/// the new value follows within the attempt's timeout (a stock vehicle refuses silently).
+/// PARAM_SET reached it, or our PARAM_SET may still be queued behind a busy vehicle's other
+/// work. When an attempt times out with only the old value heard, the set is sent again;
+/// it is refused with that value only when the old value is all that answers
+/// [`SILENT_REFUSAL_TRIES`] sets in a row (a stock vehicle refuses silently).
 #[derive(Debug, Clone)]
 pub struct ParamSet {
     target: Target,
@@ -237,9 +239,13 @@ pub struct ParamSet {
     name: String,
     value: f32,
     reason: Option<String>,
-    /// The last other value heard after our first PARAM_SET went out.
+    /// The last other value heard since our latest PARAM_SET went out.
     other: Option<f64>,
 }
+
+/// Sets answered by the old value alone before the set counts as refused: one resend, so
+/// that a value streamed before the vehicle read our set is never taken for its answer.
+pub const SILENT_REFUSAL_TRIES: u32 = 2;
 
 impl ParamSet {
     /// Set `name` to `value`.
@@ -308,12 +314,19 @@ impl Exchange for ParamSet {
             Due::Wait => None,
             // A reason without a value: the parameter does not exist there.
             _ if self.reason.is_some() => self.refused(self.other),
-            // Another value and no new one within the timeout: refused silently.
-            _ if self.other.is_some() => self.refused(self.other),
+            // Only the old value answered each of the last sets (`due` has just counted
+            // the next one): refused silently.
+            _ if self.other.is_some() && self.attempts.tries > SILENT_REFUSAL_TRIES => {
+                self.refused(self.other)
+            }
+            Due::GiveUp if self.other.is_some() => self.refused(self.other),
             Due::GiveUp => Some(Err(self
                 .attempts
                 .no_answer(format!("setting {}", self.name)))),
             Due::Send => {
+                // What answers this set is judged afresh: an old value heard before it
+                // may have crossed it on the way.
+                self.other = None;
                 // The type the registry gives it (a vehicle of another build may have
                 // parameters we do not know: those go as REAL32).
                 let param_type = sepiida_fsw::params::Registry::spec(&self.name)
@@ -383,18 +396,45 @@ mod tests {
     }
 
     #[test]
-    fn the_old_value_alone_until_the_timeout_is_a_silent_refusal() {
+    fn an_old_value_then_a_timeout_sends_the_set_again_and_its_answer_counts() {
+        // A busy vehicle: the old value (a list entry) arrives, and our set's answer takes
+        // longer than one timeout.
+        let mut set = ParamSet::new(TARGET, "PIT_KP", 0.35, Retry::default());
+        let mut out = Vec::new();
+        assert!(set.step(0.0, &Inbox::default(), &mut out).is_none());
+        assert!(sent_set(&out));
+        assert!(set.step(0.1, &value("PIT_KP", 0.3), &mut out).is_none());
+        out.clear();
+        let t = Retry::default().timeout_s + 0.01;
+        assert!(
+            set.step(t, &Inbox::default(), &mut out).is_none(),
+            "not a refusal yet"
+        );
+        assert!(sent_set(&out), "the set goes out again");
+        let got = set.step(t + 0.2, &value("PIT_KP", 0.35), &mut out);
+        assert_eq!(got.unwrap().unwrap(), value_from_wire(0.35));
+    }
+
+    #[test]
+    fn the_old_value_alone_after_a_resend_is_a_silent_refusal() {
+        let timeout = Retry::default().timeout_s;
         let mut set = ParamSet::new(TARGET, "PIT_KP", 0.35, Retry::default());
         let mut out = Vec::new();
         assert!(set.step(0.0, &Inbox::default(), &mut out).is_none());
         assert!(set.step(0.1, &value("PIT_KP", 0.3), &mut out).is_none());
         assert!(set.step(0.5, &Inbox::default(), &mut out).is_none());
+        // The first timeout resends…
+        assert!(
+            set.step(timeout + 0.01, &Inbox::default(), &mut out)
+                .is_none()
+        );
+        // …and the old value answers that one too.
+        assert!(
+            set.step(timeout + 0.1, &value("PIT_KP", 0.3), &mut out)
+                .is_none()
+        );
         out.clear();
-        match set.step(
-            Retry::default().timeout_s + 0.01,
-            &Inbox::default(),
-            &mut out,
-        ) {
+        match set.step(2.0 * timeout + 0.02, &Inbox::default(), &mut out) {
             Some(Err(GcsError::ParamRefused {
                 current, reason, ..
             })) => {

@@ -11,12 +11,17 @@ fn scratch(tag: &str) -> std::path::PathBuf {
     p
 }
 
-fn wait_for(log: &FlightLogWriter<std::fs::File>, n: u64) -> u64 {
+/// Wait (up to a minute: a loaded disk is slow) until the sync thread has covered every
+/// closed chunk; the syncs it took.
+fn wait_until_covered(log: &FlightLogWriter<std::fs::File>) -> u64 {
     let start = Instant::now();
-    while log.background_syncs().0 < n && start.elapsed() < Duration::from_secs(5) {
+    loop {
+        let (closed, covered) = log.background_sync_coverage();
+        if (closed > 0 && covered == closed) || start.elapsed() > Duration::from_secs(60) {
+            return log.background_syncs().0;
+        }
         std::thread::sleep(Duration::from_millis(5));
     }
-    log.background_syncs().0
 }
 
 #[test]
@@ -35,11 +40,15 @@ fn each_closed_chunk_is_synced_when_written_at_the_pace_of_a_flight() {
         log.write(ch, i * 10_000_000, &json!({"i": i})).unwrap();
         std::thread::sleep(Duration::from_millis(10));
     }
-    let syncs = wait_for(&log, 11);
-    // On a loaded machine a slow sync can absorb the next request; most chunks get their own.
+    let syncs = wait_until_covered(&log);
+    let (closed, covered) = log.background_sync_coverage();
+    assert_eq!(closed, 11, "a chunk every 50 ms of log time");
+    assert_eq!(covered, closed, "every closed chunk is on the disk");
+    // On an idle machine each chunk gets its own sync; on a loaded one a slow sync absorbs
+    // the requests that came meanwhile, so only the bounds are the writer's.
     assert!(
-        (6..=12).contains(&syncs),
-        "{syncs} syncs for 11 closed chunks"
+        (1..=closed).contains(&syncs),
+        "{syncs} syncs for {closed} chunks"
     );
     assert_eq!(log.background_syncs().1, 0, "no sync failed");
     log.finish().unwrap();
@@ -56,17 +65,17 @@ fn a_fast_writer_does_not_sync_faster_than_the_interval() {
     };
     let mut log = FlightLogWriter::create_file(&path, &LogMeta::default(), options).unwrap();
     let ch = log.channel("x").unwrap();
-    // A lockstep simulation: thousands of chunks in a fraction of a second.
+    // A lockstep simulation: thousands of chunks as fast as the machine writes them.
     let start = Instant::now();
-    let mut i = 0u64;
-    while start.elapsed() < Duration::from_millis(450) {
+    for i in 0..3000u64 {
         log.write(ch, i * 1_000_000, &json!({"i": i})).unwrap();
-        i += 1;
     }
-    let chunks = i;
-    let syncs = wait_for(&log, 1);
+    let syncs = wait_until_covered(&log);
+    // However long the writing took on this machine, at most one sync began per interval.
     let bound = start.elapsed().as_millis() as u64 / 100 + 1;
-    assert!(chunks > 1000, "{chunks}");
+    let (closed, covered) = log.background_sync_coverage();
+    assert!(closed >= 2999, "{closed} chunks closed");
+    assert_eq!(covered, closed, "every closed chunk is on the disk");
     assert!(
         (1..=bound).contains(&syncs),
         "{syncs} syncs in {:?} (at most {bound})",

@@ -9,18 +9,12 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 use crate::common::{BIN, sharing_the_cores};
+use crate::vehicle::scratch;
 
 fn repo(path: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../..")
         .join(path)
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("sepiida-fly-hw-{}-{name}", std::process::id()));
-    let _ = fs::remove_dir_all(&dir);
-    fs::create_dir_all(&dir).unwrap();
-    dir
 }
 
 fn fly(dir: &Path, args: &[&str]) -> Output {
@@ -58,9 +52,10 @@ fn without_the_pi_buses_fly_hardware_fails_cleanly_naming_the_missing_path() {
         eprintln!("skipped: this machine has the Pi's buses");
         return;
     }
-    let dir = scratch("no-bus");
+    let tmp = scratch("no-bus");
+    let dir = tmp.path();
     let device = repo("hardware/sepiida-pi2.toml");
-    let o = fly(&dir, &["--hardware", device.to_str().unwrap()]);
+    let o = fly(dir, &["--hardware", device.to_str().unwrap()]);
     let (stdout, stderr) = text(&o);
     // Exit 1, not 2: the service's RestartPreventExitStatus=2 would leave it down, and a
     // bus that is missing at one start (udev, a driver loading) may be there at the next.
@@ -74,13 +69,13 @@ fn without_the_pi_buses_fly_hardware_fails_cleanly_naming_the_missing_path() {
         assert!(stderr.contains(path), "`{path}` not named: {stderr}");
     }
     assert!(!stderr.contains("panicked"), "{stderr}");
-    no_flight_started(&dir, &stdout);
-    let _ = fs::remove_dir_all(&dir);
+    no_flight_started(dir, &stdout);
 }
 
 #[test]
 fn a_vehicle_file_that_disagrees_on_eq_29_is_refused_naming_both_values() {
-    let dir = scratch("eq29");
+    let tmp = scratch("eq29");
+    let dir = tmp.path();
     let vehicle = fs::read_to_string(repo("vehicles/sepiida.toml"))
         .unwrap()
         .replace("pwm_max = 22.0", "pwm_max = 20.0");
@@ -88,7 +83,7 @@ fn a_vehicle_file_that_disagrees_on_eq_29_is_refused_naming_both_values() {
     fs::write(&vehicle_path, vehicle).unwrap();
     let device = repo("hardware/sepiida-pi2.toml");
     let o = fly(
-        &dir,
+        dir,
         &[
             "--hardware",
             device.to_str().unwrap(),
@@ -110,19 +105,19 @@ fn a_vehicle_file_that_disagrees_on_eq_29_is_refused_naming_both_values() {
         stderr.contains("mass.stroke_cm = 10.16 and mass.pwm_full_stroke = 22"),
         "{stderr}"
     );
-    no_flight_started(&dir, &stdout);
-    let _ = fs::remove_dir_all(&dir);
+    no_flight_started(dir, &stdout);
 }
 
 #[test]
 fn a_bad_device_file_is_refused_naming_the_file_and_the_key() {
-    let dir = scratch("bad-file");
+    let tmp = scratch("bad-file");
+    let dir = tmp.path();
     let device = fs::read_to_string(repo("hardware/sepiida-pi2.toml"))
         .unwrap()
         .replace("debounce_samples = 3", "debounce_samples = 0");
     let path = dir.join("pi.toml");
     fs::write(&path, device).unwrap();
-    let o = fly(&dir, &["--hardware", path.to_str().unwrap()]);
+    let o = fly(dir, &["--hardware", path.to_str().unwrap()]);
     let (stdout, stderr) = text(&o);
     assert_eq!(o.status.code(), Some(2), "{stdout}{stderr}");
     assert!(
@@ -130,29 +125,28 @@ fn a_bad_device_file_is_refused_naming_the_file_and_the_key() {
         "{stderr}"
     );
     assert!(stderr.contains("leak.debounce_samples"), "{stderr}");
-    no_flight_started(&dir, &stdout);
+    no_flight_started(dir, &stdout);
 
-    let o = fly(&dir, &["--hardware", "no/such/file.toml"]);
+    let o = fly(dir, &["--hardware", "no/such/file.toml"]);
     let (stdout, stderr) = text(&o);
     assert_eq!(o.status.code(), Some(2), "{stdout}{stderr}");
     assert!(stderr.contains("no/such/file.toml"), "{stderr}");
-    let _ = fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn sim_only_options_and_a_missing_plant_are_argument_errors() {
-    let dir = scratch("args");
+    let tmp = scratch("args");
+    let dir = tmp.path();
     let device = repo("hardware/sepiida-pi2.toml");
     for args in [
         vec!["--hardware", device.to_str().unwrap(), "--depth", "2"],
         vec!["--sim", "--hardware", device.to_str().unwrap()],
         vec![],
     ] {
-        let o = fly(&dir, &args);
+        let o = fly(dir, &args);
         let (stdout, stderr) = text(&o);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {stdout}{stderr}");
         assert!(stderr.contains("error:"), "{stderr}");
-        no_flight_started(&dir, &stdout);
+        no_flight_started(dir, &stdout);
     }
-    let _ = fs::remove_dir_all(&dir);
 }

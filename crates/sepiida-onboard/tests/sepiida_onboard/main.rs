@@ -11,6 +11,7 @@
 mod common;
 mod fly_flood;
 mod fly_hardware;
+mod host_pause;
 mod packed_flood;
 mod replay_after_kill;
 mod vehicle;

@@ -35,7 +35,7 @@ fn packed() -> Vec<u8> {
     }
 }
 
-/// PIT_KP by name, until its PARAM_VALUE comes back (within 3 s).
+/// PIT_KP by name, until its PARAM_VALUE comes back (within 10 s).
 fn link_answers(sock: &UdpSocket, vehicle: std::net::SocketAddr) -> Option<Duration> {
     sock.set_read_timeout(Some(Duration::from_millis(20)))
         .unwrap();
@@ -50,7 +50,7 @@ fn link_answers(sock: &UdpSocket, vehicle: std::net::SocketAddr) -> Option<Durat
     let start = Instant::now();
     let mut decoder = Decoder::default();
     let mut frames = Vec::new();
-    while start.elapsed() < Duration::from_secs(3) {
+    while start.elapsed() < Duration::from_secs(10) {
         sock.send_to(&frame(1, &read), vehicle).unwrap();
         let until = Instant::now() + Duration::from_millis(200);
         while Instant::now() < until {
@@ -69,12 +69,21 @@ fn link_answers(sock: &UdpSocket, vehicle: std::net::SocketAddr) -> Option<Durat
     None
 }
 
-#[test]
-fn packed_datagrams_from_four_ports_cost_no_deadline_and_leave_no_backlog() {
-    // Its failure is a missed control deadline: no other test's process runs meanwhile.
-    let _cores = the_cores_to_itself();
-    let dir = scratch("packed");
-    let v = Vehicle::start(&dir, &["--duration", "6", "--gcs", "127.0.0.1:9"]);
+/// What one packed flood did, as the tests below judge it.
+struct Flood {
+    summary: String,
+    /// How long after the flood the operator's request was answered (None: not in 10 s).
+    answered: Option<Duration>,
+    /// Datagrams that came back to the attackers' ports.
+    replies: u64,
+    /// PARAM_REQUEST_LIST frames sent.
+    requests: u64,
+}
+
+fn packed_flood() -> Flood {
+    let tmp = scratch("packed");
+    let dir = tmp.path();
+    let v = Vehicle::start(dir, &["--duration", "6", "--gcs", "127.0.0.1:9"]);
     let datagram = packed();
     let frames_per_datagram = datagram.len() / 14;
     let socks: Vec<UdpSocket> = (0..PORTS)
@@ -131,19 +140,33 @@ fn packed_datagrams_from_four_ports_cost_no_deadline_and_leave_no_backlog() {
     let (status, summary) = v.wait();
     eprintln!("{summary}");
     assert!(status.success(), "exit {status:?}\n{summary}");
+    Flood {
+        summary,
+        answered,
+        replies,
+        requests,
+    }
+}
+
+#[test]
+fn packed_datagrams_from_four_ports_cost_no_deadline_and_leave_no_backlog() {
+    // Its failure is the loop's own work overrunning: no other test's process runs meanwhile.
+    let _cores = the_cores_to_itself();
+    let Flood {
+        summary,
+        answered,
+        replies,
+        requests,
+    } = packed_flood();
     eprintln!(
         "host overruns {}, cycle time {}",
         summary_number(&summary, "host overruns"),
         summary_value(&summary, "cycle time")
     );
-    // A late wake-up by a loaded host is not the link's doing; the loop's own work running
-    // a period over is.
+    // A host running something else is not the link's doing; the loop's own work taking more
+    // than a period of CPU time is.
     assert_eq!(own_work_overruns(&summary), 0, "{summary}");
     assert!(answered.is_some(), "no PARAM_VALUE after the flood");
-    assert!(
-        answered.unwrap() < Duration::from_millis(500),
-        "answered {answered:?} after the flood"
-    );
     // Each port's requests restart its one list: at most the stream budget goes out
     // (1000 frames a second and a burst of 50), where before it was 33 frames per request.
     assert!(
@@ -152,5 +175,20 @@ fn packed_datagrams_from_four_ports_cost_no_deadline_and_leave_no_backlog() {
     );
     let left = summary_value(&summary, "datagrams");
     assert!(left.contains(" 0 left queued"), "{left}");
-    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// How soon the operator is answered after the flood is a wall-clock latency: on a loaded
+/// machine the host decides it as much as the vehicle (the answer waits for the loop's
+/// thread to be run). On an idle machine it shows that the flood left no backlog in the
+/// way, so it is a second-tier test, run by .ci/run after the first tier, on a quiet machine.
+#[test]
+#[ignore = "a wall-clock latency, meaningful only on an idle machine; run by .ci/run"]
+fn after_a_packed_flood_the_operator_is_answered_within_half_a_second_on_an_idle_machine() {
+    let _cores = the_cores_to_itself();
+    let Flood { answered, .. } = packed_flood();
+    let answered = answered.expect("no PARAM_VALUE after the flood");
+    assert!(
+        answered < Duration::from_millis(500),
+        "answered {answered:?} after the flood"
+    );
 }

@@ -61,14 +61,15 @@ fn listen(sock: &UdpSocket, wait: Duration) -> (Vec<MavResult>, Vec<u32>) {
 #[test]
 fn a_signed_mission_start_replayed_after_kill_9_and_restart_is_refused() {
     let _cores = sharing_the_cores();
-    let dir = scratch("replay");
+    let tmp = scratch("replay");
+    let dir = tmp.path();
     let key = SigningKey::from_bytes(*b"sepiida-onboard-replay-test-key!");
     let key_path = dir.join("key.hex");
     key.save(&key_path).unwrap();
     std::fs::write(dir.join("mission.toml"), MISSION).unwrap();
     let key_arg = key_path.to_str().unwrap();
 
-    let v = Vehicle::start(&dir, &["--key", key_arg, "--duration", "30"]);
+    let v = Vehicle::start(dir, &["--key", key_arg, "--duration", "30"]);
     let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
     // The ground station's clock is a minute ahead of the vehicle's (within the future
     // limit: the vehicle follows it). Before, the vehicle saved its clock every 10 s and
@@ -110,7 +111,7 @@ fn a_signed_mission_start_replayed_after_kill_9_and_restart_is_refused() {
     v.child.kill().unwrap();
     v.child.wait().unwrap();
     drop(v);
-    let v = Vehicle::start(&dir, &["--key", key_arg, "--duration", "4"]);
+    let v = Vehicle::start(dir, &["--key", key_arg, "--duration", "4"]);
     std::thread::sleep(Duration::from_millis(500));
     sock.send_to(&recorded, v.addr).unwrap();
     let (acks, modes) = listen(&sock, Duration::from_millis(2000));
@@ -129,5 +130,4 @@ fn a_signed_mission_start_replayed_after_kill_9_and_restart_is_refused() {
     );
     assert!(!modes.is_empty(), "no heartbeat after the refusal");
     assert!(modes.iter().all(|&m| m == 1), "not IDLE: {modes:?}");
-    let _ = std::fs::remove_dir_all(&dir);
 }

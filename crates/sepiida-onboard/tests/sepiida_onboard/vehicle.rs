@@ -6,7 +6,7 @@
 
 use std::io::{BufRead, BufReader, Read};
 use std::net::SocketAddr;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Child, ChildStdout, Command, Stdio};
 use std::sync::mpsc;
 use std::time::Duration;
@@ -19,12 +19,13 @@ pub fn bin() -> String {
     std::env::var("SEPIIDA_ONBOARD_BIN").unwrap_or_else(|_| super::common::BIN.to_string())
 }
 
-/// A fresh scratch folder for one test.
-pub fn scratch(tag: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("sepiida-onboard-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+/// A fresh scratch folder for one test, removed when it is dropped: at the test's end,
+/// passed or failed (a panic unwinds through the drop).
+pub fn scratch(tag: &str) -> tempfile::TempDir {
+    tempfile::Builder::new()
+        .prefix(&format!("sepiida-onboard-{tag}-"))
+        .tempdir()
+        .expect("a scratch folder in the temp dir")
 }
 
 /// A running `sepiida-onboard --sim`, killed when dropped.
