@@ -23,13 +23,13 @@
 //! A cycle that starts more than one period late is a host overrun: the deadlines it
 //! missed are skipped and counted, never made up by running cycles back to back (a burst
 //! would command the actuators at the wrong rate and hide the lateness). Each overrun is
-//! put down to one of two causes: the loop's own work, when the loop's thread used more
-//! than a period of CPU time since the last cycle began (that cycle and the link work after
-//! it), which bounded link work must never cause; or the host, which ran something else
-//! while the loop was ready (another process, the kernel, a virtual machine's steal time)
-//! and which no program can rule out. The test is CPU time, not the wall clock, because on
-//! a busy machine a preempted cycle looks on the wall clock exactly like one that did too
-//! much ([`super::cpu_clock`]).
+//! put down to one of two causes: the loop's own work, when the loop's thread computed
+//! for more than a period (user CPU time) since the last cycle began (that cycle and the
+//! link work after it), which bounded link work must never cause; or the host, which ran
+//! something else while the loop was ready (another process, the kernel's interrupt work, a
+//! virtual machine's steal time) and which no program can rule out. The test is thread CPU
+//! time, not the wall clock, because on a busy machine a preempted cycle looks on the wall
+//! clock exactly like one that did too much ([`super::cpu_clock`] says why user time).
 //!
 //! With `--sim` the simulated clock advances one period per cycle, so after a skip the
 //! simulation runs behind the wall clock by the skipped periods (the summary counts them);
@@ -43,7 +43,7 @@ use sepiida_fsw::params::Registry;
 use sepiida_fsw::{CycleRecord, Event};
 use sepiida_link::{GliderMode, VehicleLink};
 
-use super::cpu_clock::thread_cpu_time;
+use super::cpu_clock::{thread_cpu_time, thread_user_time};
 use super::data_dir::Storage;
 use super::files::ServedFiles;
 use super::net::{Datagram, MAX_QUEUE_AGE, Net, Peers};
@@ -75,11 +75,12 @@ pub struct LoopReport {
     pub cycles: u64,
     /// Cycles that started more than one period late.
     pub host_overruns: u64,
-    /// Those of them whose lateness the loop's own work caused: its thread used more than a
-    /// period of CPU time since the cycle before began. The rest are the host's.
+    /// Those of them whose lateness the loop's own work caused: its thread computed for more
+    /// than a period (user CPU time) since the cycle before began. The rest are the host's.
     pub work_overruns: u64,
     /// The loop's own work in one period (the cycle and the link work until the next),
-    /// thread CPU time, worst.
+    /// worst: thread user CPU time, and user and kernel time together.
+    pub work_user_worst: Duration,
     pub work_cpu_worst: Duration,
     /// Deadlines skipped by those cycles.
     pub skipped_deadlines: u64,
@@ -254,9 +255,10 @@ pub fn run<P: FlightTarget>(plant: &mut P, w: Wiring<'_>) -> LoopReport {
     let mut budget = Budget::default();
     let mut saved_params: Registry = plant.flight_software().params().clone();
     let mut telemetry: Vec<Vec<u8>> = Vec::with_capacity(64);
-    // The thread's CPU clock when the last cycle began: what it reads at the next one is the
-    // loop's own work in between (waiting for datagrams and sleeping cost next to none).
+    // The thread's CPU clocks when the last cycle began: what they read at the next one is
+    // the loop's own work in between (waiting for datagrams and sleeping cost next to none).
     let mut cpu_mark = thread_cpu_time();
+    let mut user_mark = thread_user_time();
 
     loop {
         if end.is_some_and(|e| deadline >= e) {
@@ -286,10 +288,11 @@ pub fn run<P: FlightTarget>(plant: &mut P, w: Wiring<'_>) -> LoopReport {
         }
 
         let started = Instant::now();
-        let cpu_now = thread_cpu_time();
-        let own_work = cpu_now.saturating_sub(cpu_mark);
-        cpu_mark = cpu_now;
-        r.work_cpu_worst = r.work_cpu_worst.max(own_work);
+        let (cpu_now, user_now) = (thread_cpu_time(), thread_user_time());
+        let own_work = user_now.saturating_sub(user_mark);
+        r.work_user_worst = r.work_user_worst.max(own_work);
+        r.work_cpu_worst = r.work_cpu_worst.max(cpu_now.saturating_sub(cpu_mark));
+        (cpu_mark, user_mark) = (cpu_now, user_now);
         let late = started.saturating_duration_since(deadline);
         r.worst_start_late = r.worst_start_late.max(late);
         if late > period {
