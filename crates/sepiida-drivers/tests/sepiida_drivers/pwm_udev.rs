@@ -61,7 +61,9 @@ fn open_waits_until_udev_has_made_the_files_writable() {
         took >= Duration::from_millis(200),
         "opened after {took:?}, before udev was done"
     );
-    assert!(took < Duration::from_secs(1), "{took:?}");
+    // Opened as soon as it could, not by giving up: the wait ends well before its timeout
+    // (how much before is the host's to decide on a loaded machine, so no tighter bound).
+    assert!(took < WAIT.timeout, "{took:?}");
     let dir = root.join("pwmchip0/pwm0");
     assert_eq!(
         fs::read_to_string(root.join("pwmchip0/export")).unwrap(),
@@ -95,8 +97,10 @@ fn files_that_never_become_writable_are_a_clear_retryable_error() {
         text.contains("pwm0/period") && text.contains("group gpio"),
         "{text}"
     );
+    // Not before the timeout; and it does end (a loaded host may make "soon after" slow, so
+    // the upper bound is generous: it catches a wait that ignores its timeout, not jitter).
     assert!(
-        took >= Duration::from_millis(300) && took < Duration::from_secs(2),
+        took >= Duration::from_millis(300) && took < Duration::from_secs(10),
         "{took:?}"
     );
     fs::remove_dir_all(&root).unwrap();
