@@ -254,7 +254,7 @@ impl FlightSoftware {
     /// Set a parameter (refused with the reason when out of bounds).
     pub fn set_param(&mut self, name: &str, value: f64) -> Result<(), ParamError> {
         self.params.set(name, value)?;
-        if name.starts_with("LQR_") || name == "LOOP_HZ" {
+        if Registry::spec(name).is_some_and(|s| s.redesigns_model_based) {
             self.model_dt = self.period_s();
             self.model_based = ModelBasedPitch::design(
                 PitchModel::from_vehicle(&self.vehicle),
@@ -571,6 +571,65 @@ impl FlightSoftware {
             battery_v,
             missed_deadlines: self.missed,
             events,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::{ParamKind, ParamSpec, SPECS};
+    use sepiida_model::PAPER_VEHICLE_TOML;
+
+    /// An allowed value other than the default, a tenth of the way toward a bound (so the
+    /// depth warning stays above the abort depth).
+    fn another_value(spec: &ParamSpec) -> f64 {
+        let toward = if spec.default < spec.max {
+            spec.max
+        } else {
+            spec.min
+        };
+        match spec.kind {
+            ParamKind::Real => spec.default + 0.1 * (toward - spec.default),
+            ParamKind::Integer => spec.default + (toward - spec.default).signum(),
+            ParamKind::Flag => 1.0 - spec.default,
+        }
+    }
+
+    /// The parameters marked `redesigns_model_based` are exactly the inputs of the
+    /// model-based controller's design: after any set, the controller in use is the one the
+    /// parameters now give, and a set redesigns it only when it is marked.
+    #[test]
+    fn the_model_based_design_follows_exactly_the_marked_parameters() {
+        let vehicle = Vehicle::from_toml_str(PAPER_VEHICLE_TOML).unwrap();
+        let designed = |f: &FlightSoftware| {
+            ModelBasedPitch::design(
+                PitchModel::from_vehicle(&f.vehicle),
+                f.period_s(),
+                f.params.values(),
+            )
+            .gain()
+        };
+        for spec in SPECS {
+            let mut fsw = FlightSoftware::new(vehicle.clone(), Registry::default());
+            let before = fsw.model_based.gain();
+            let value = another_value(spec);
+            fsw.set_param(spec.name, value)
+                .unwrap_or_else(|e| panic!("{} = {value}: {e}", spec.name));
+            assert_eq!(
+                fsw.model_based.gain(),
+                designed(&fsw),
+                "{} changes the model-based design but is not marked redesigns_model_based",
+                spec.name
+            );
+            assert_eq!(
+                fsw.model_based.gain() != before,
+                spec.redesigns_model_based,
+                "{} is marked redesigns_model_based: {}",
+                spec.name,
+                spec.redesigns_model_based
+            );
+            assert_eq!(fsw.model_dt, fsw.period_s(), "{}", spec.name);
         }
     }
 }

@@ -38,6 +38,9 @@ pub struct ParamSpec {
     pub default: f64,
     /// What it does.
     pub description: &'static str,
+    /// A new value needs the model-based pitch controller designed again: its LQR gains are
+    /// computed once, for the loop period and the LQR weights, not at every step.
+    pub redesigns_model_based: bool,
 }
 
 /// Why a parameter set or a parameter file was refused.
@@ -62,7 +65,11 @@ pub enum ParamError {
 }
 
 macro_rules! parameters {
-    ($( $field:ident : $name:literal, $kind:ident, $unit:literal, [$min:expr, $max:expr], $default:expr, $desc:literal; )*) => {
+    // A row marked `#[redesigns_model_based]` is an input of the model-based controller's
+    // design; any other marker is a compile error.
+    (@redesigns) => { false };
+    (@redesigns redesigns_model_based) => { true };
+    ($( $(#[$marker:ident])? $field:ident : $name:literal, $kind:ident, $unit:literal, [$min:expr, $max:expr], $default:expr, $desc:literal; )*) => {
         /// The current value of every parameter, by field.
         #[derive(Debug, Clone, PartialEq)]
         pub struct Params {
@@ -71,7 +78,10 @@ macro_rules! parameters {
 
         /// Every parameter's specification, in registry order.
         pub const SPECS: &[ParamSpec] = &[
-            $( ParamSpec { name: $name, kind: ParamKind::$kind, unit: $unit, min: $min, max: $max, default: $default, description: $desc }, )*
+            $( ParamSpec {
+                name: $name, kind: ParamKind::$kind, unit: $unit, min: $min, max: $max, default: $default, description: $desc,
+                redesigns_model_based: parameters!(@redesigns $($marker)?),
+            }, )*
         ];
 
         impl Default for Params {
@@ -100,6 +110,7 @@ macro_rules! parameters {
 }
 
 parameters! {
+    #[redesigns_model_based]
     loop_hz: "LOOP_HZ", Integer, "Hz", [10.0, 200.0], 50.0,
         "Control loop rate; the host calls the step at this rate.";
     pitch_kp: "PIT_KP", Real, "m/rad", [0.0, 2.0], 0.3,
@@ -112,10 +123,13 @@ parameters! {
         "Time constant of the first-order filter on the pitch rate used by the derivative term.";
     pitch_i_max_m: "PIT_I_MAX", Real, "m", [0.0, 0.1], 0.02,
         "Largest movable-mass offset the integral term may contribute (anti-windup clamp).";
+    #[redesigns_model_based]
     lqr_q_pitch: "LQR_Q_PIT", Real, "1/rad²", [0.0, 1.0e6], 100.0,
         "Model-based controller: weight on the pitch error.";
+    #[redesigns_model_based]
     lqr_q_rate: "LQR_Q_RATE", Real, "s²/rad²", [0.0, 1.0e6], 100.0,
         "Model-based controller: weight on the pitch-rate error.";
+    #[redesigns_model_based]
     lqr_r: "LQR_R", Real, "1/m²", [1.0e-6, 1.0e9], 1.0e4,
         "Model-based controller: weight on the movable-mass offset (larger: gentler actuator).";
     est_gyro_sigma: "EST_GYRO_SIG", Real, "rad/s", [1.0e-6, 1.0], 0.005,
