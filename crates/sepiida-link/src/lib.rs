@@ -15,7 +15,7 @@
 //! - [`Decoder`]: the byte-level parser, bounded and counted ([`LinkStats`]).
 //!
 //! How the glider is spelled in MAVLink (modes, units, parameter encoding) is in
-//! [`mapping`]; the file transfer scheme in [`ftp`]; commands in [`VehicleLink`].
+//! [`mapping`], the values sent as NAMED_VALUE_FLOAT in [`named_values`]; the file transfer scheme in [`ftp`]; commands in [`VehicleLink`].
 //!
 //! ```
 //! use sepiida_fsw::{FlightSoftware, params::Registry};
@@ -57,6 +57,7 @@ pub mod frame;
 pub mod ftp;
 pub mod ground;
 pub mod mapping;
+pub mod named_values;
 pub mod signing;
 pub mod vehicle;
 
@@ -67,6 +68,7 @@ pub use ground::{
     Inbox, ParamEntry, ParamGet, ParamList, ParamSet, Retry, StatusText, Target, VehicleView,
 };
 pub use mapping::GliderMode;
+pub use named_values::TelemetryValue;
 pub use signing::{SignatureClock, SigningKey, SigningSetup};
 pub use vehicle::{
     LinkBudget, Received, TelemetryRates, VehicleConfig, VehicleLink, mission_from_upload,

@@ -138,6 +138,27 @@ pub fn is_abort_text(severity: MavSeverity, text: &str) -> bool {
     severity == MavSeverity::MAV_SEVERITY_EMERGENCY || text.starts_with(ABORT_TEXT_PREFIX)
 }
 
+/// A STATUSTEXT severity as people read it (EMERGENCY … DEBUG).
+pub fn severity_name(s: MavSeverity) -> &'static str {
+    use MavSeverity::*;
+    match s {
+        MAV_SEVERITY_EMERGENCY => "EMERGENCY",
+        MAV_SEVERITY_ALERT => "ALERT",
+        MAV_SEVERITY_CRITICAL => "CRITICAL",
+        MAV_SEVERITY_ERROR => "ERROR",
+        MAV_SEVERITY_WARNING => "WARNING",
+        MAV_SEVERITY_NOTICE => "NOTICE",
+        MAV_SEVERITY_INFO => "INFO",
+        MAV_SEVERITY_DEBUG => "DEBUG",
+    }
+}
+
+/// Errors and worse (ERROR, CRITICAL, ALERT, EMERGENCY): the severities of refusals,
+/// faults and aborts.
+pub fn is_error_severity(s: MavSeverity) -> bool {
+    (s as u8) <= MavSeverity::MAV_SEVERITY_ERROR as u8
+}
+
 /// The vehicle's HEARTBEAT in `mode`.
 pub fn heartbeat(mode: GliderMode) -> MavMessage {
     MavMessage::HEARTBEAT(HEARTBEAT_DATA {

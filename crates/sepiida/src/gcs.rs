@@ -384,7 +384,7 @@ fn with_vehicle_texts(
 ) -> String {
     let extra: Vec<&str> = texts
         .iter()
-        .filter(|t| show::is_error(t) && reason.is_none_or(|r| !r.contains(&t.text)))
+        .filter(|t| t.is_error() && reason.is_none_or(|r| !r.contains(&t.text)))
         .map(|t| t.text.as_str())
         .collect();
     let mut why = reason.map_or_else(|| format!("the vehicle kept {kept}"), str::to_string);
@@ -430,7 +430,7 @@ fn command(ep: &Endpoints, action: Action) -> Result<(), Fail> {
         Ok(()) => {
             println!("{done}");
             // What the vehicle said about it (the abort's reason, the first step).
-            for t in texts.iter().filter(|t| !show::is_error(t)) {
+            for t in texts.iter().filter(|t| !t.is_error()) {
                 println!("vehicle: {}", t.text);
             }
             Ok(())

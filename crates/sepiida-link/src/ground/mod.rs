@@ -33,7 +33,7 @@ pub use params::{ParamEntry, ParamGet, ParamList, ParamSet};
 pub use view::VehicleView;
 
 use crate::frame::{Decoder, Encoder, Frame, LinkStats, codec};
-use crate::mapping::text_of;
+use crate::mapping::{self, text_of};
 use crate::signing::{EPOCH_2015_UNIX_S, SignatureClock, SigningSetup, TICKS_PER_S};
 use mavlink::dialects::common::*;
 
@@ -82,6 +82,18 @@ pub struct StatusText {
     pub text: String,
     /// When it was received (s, caller's clock).
     pub t_s: f64,
+}
+
+impl StatusText {
+    /// Its severity as people read it (EMERGENCY … DEBUG).
+    pub fn severity_name(&self) -> &'static str {
+        mapping::severity_name(self.severity)
+    }
+
+    /// Errors and worse: a refusal's reason, a fault, an abort.
+    pub fn is_error(&self) -> bool {
+        mapping::is_error_severity(self.severity)
+    }
 }
 
 /// What one receive call brought.

@@ -1,6 +1,7 @@
 //! The vehicle as the ground sees it: the last value of everything it sent.
 
-use crate::mapping::{GliderMode, text_of};
+use crate::mapping::GliderMode;
+use crate::named_values::{self, TelemetryValue};
 use mavlink::dialects::common::*;
 use std::collections::{BTreeMap, VecDeque};
 
@@ -33,24 +34,28 @@ pub struct VehicleView {
     pub pitch_healthy: Option<bool>,
     /// Pressure sensor healthy.
     pub depth_healthy: Option<bool>,
-    /// NAMED_VALUE_FLOAT values by name (at most 32 names).
-    pub named: BTreeMap<String, f32>,
+    /// The last NAMED_VALUE_FLOAT of each [`TelemetryValue`] (names that are not ours are
+    /// not kept).
+    pub named: BTreeMap<TelemetryValue, f32>,
     /// The last 64 STATUSTEXTs.
     pub texts: VecDeque<StatusText>,
 }
 
 impl VehicleView {
+    /// The last `what` received, in its unit.
+    pub fn value(&self, what: TelemetryValue) -> Option<f32> {
+        self.named.get(&what).copied()
+    }
+
     /// Movable-mass position (cm).
     pub fn mass_cm(&self) -> Option<f32> {
-        self.named.get("MASS_CM").copied()
+        self.value(TelemetryValue::MassCm)
     }
 
     /// Bladder volume (cm³), the pump's report or else the command.
     pub fn bladder_cm3(&self) -> Option<f32> {
-        self.named
-            .get("BLAD_CM3")
-            .or_else(|| self.named.get("BLAD_CMD"))
-            .copied()
+        self.value(TelemetryValue::BladderCm3)
+            .or_else(|| self.value(TelemetryValue::BladderCmd))
     }
 
     pub(super) fn update(&mut self, now_s: f64, m: &MavMessage) {
@@ -83,9 +88,8 @@ impl VehicleView {
                 self.depth_healthy = Some(h.contains(S::MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE));
             }
             MavMessage::NAMED_VALUE_FLOAT(n) => {
-                let name = text_of(&n.name);
-                if self.named.len() < 32 || self.named.contains_key(&name) {
-                    self.named.insert(name, n.value);
+                if let Some((what, value)) = named_values::decode(n) {
+                    self.named.insert(what, value);
                 }
             }
             _ => {}

@@ -3,7 +3,8 @@
 //! SET_MESSAGE_INTERVAL and REQUEST_MESSAGE change or ask for.
 
 use super::{TelemetryRates, VehicleLink};
-use crate::mapping::{self, GliderMode, chars};
+use crate::mapping::{self, GliderMode};
+use crate::named_values::{self, TelemetryValue};
 use mavlink::MessageData;
 use mavlink::dialects::common::*;
 use sepiida_fsw::abort::Warning;
@@ -101,7 +102,7 @@ struct Snapshot {
     depth_valid: bool,
     battery_v: Option<f64>,
     missed: u64,
-    named: Vec<(&'static str, f32)>,
+    named: Vec<(TelemetryValue, f32)>,
 }
 
 impl<P: Copy + PartialEq> VehicleLink<P> {
@@ -257,48 +258,44 @@ impl<P: Copy + PartialEq> VehicleLink<P> {
                 throttle: 0,
             })),
             Stream::Named => {
-                for (name, value) in &snap.named {
-                    out.push(MavMessage::NAMED_VALUE_FLOAT(NAMED_VALUE_FLOAT_DATA {
-                        time_boot_ms: ms,
-                        value: *value,
-                        name: chars(name),
-                    }));
+                for &(what, value) in &snap.named {
+                    out.push(named_values::encode(what, value, ms));
                 }
             }
         }
     }
 }
 
-fn snapshot(rec: &CycleRecord, mode: GliderMode) -> Snapshot {
+/// What the record says for `what` (in the table's unit), None when the vehicle does not
+/// send it this cycle.
+fn named_value(what: TelemetryValue, rec: &CycleRecord) -> Option<f32> {
+    use TelemetryValue::*;
     const CM: f64 = 100.0;
     const CM3: f64 = 1e6;
-    let mut named: Vec<(&'static str, f32)> = vec![
-        (
-            "MASS_CM",
-            (rec.mass_position_m.unwrap_or(rec.mass_command_m) * CM) as f32,
-        ),
-        ("MASS_CMD", (rec.mass_command_m * CM) as f32),
-        ("BLAD_CMD", (rec.bladder_command_m3 * CM3) as f32),
-        ("DEPTH_M", rec.depth.depth_m as f32),
-        ("STEP", rec.step.map_or(-1.0, |s| s as f32)),
-        ("MISSED", rec.missed_deadlines as f32),
-    ];
-    if let Some(v) = rec.bladder_volume_m3 {
-        named.push(("BLAD_CM3", (v * CM3) as f32));
-    }
-    if let Some(r) = &rec.reference {
-        named.push(("PIT_REF", r.pitch_rad.to_degrees() as f32));
-    }
-    if rec.controller.is_some() {
-        let t = &rec.terms;
-        named.extend([
-            ("CTL_P", (t.p_m * CM) as f32),
-            ("CTL_I", (t.i_m * CM) as f32),
-            ("CTL_D", (t.d_m * CM) as f32),
-            ("CTL_FF", (t.ff_m * CM) as f32),
-            ("CTL_DEM", (t.demand_m * CM) as f32),
-        ]);
-    }
+    // The controller's terms mean something only while one runs.
+    let terms = rec.controller.map(|_| &rec.terms);
+    let v = match what {
+        MassCm => rec.mass_position_m.unwrap_or(rec.mass_command_m) * CM,
+        MassCmd => rec.mass_command_m * CM,
+        BladderCmd => rec.bladder_command_m3 * CM3,
+        DepthM => rec.depth.depth_m,
+        Step => rec.step.map_or(-1.0, |s| s as f64),
+        Missed => rec.missed_deadlines as f64,
+        BladderCm3 => rec.bladder_volume_m3? * CM3,
+        PitchRef => rec.reference.as_ref()?.pitch_rad.to_degrees(),
+        CtlP => terms?.p_m * CM,
+        CtlI => terms?.i_m * CM,
+        CtlD => terms?.d_m * CM,
+        CtlFf => terms?.ff_m * CM,
+        CtlDemand => terms?.demand_m * CM,
+    };
+    Some(v as f32)
+}
+
+fn snapshot(rec: &CycleRecord, mode: GliderMode) -> Snapshot {
+    let named = TelemetryValue::all()
+        .filter_map(|what| Some((what, named_value(what, rec)?)))
+        .collect();
     Snapshot {
         t_s: rec.t_s,
         mode: Some(mode),

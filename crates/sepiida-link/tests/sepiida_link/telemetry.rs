@@ -7,10 +7,13 @@ use common::record;
 use sepiida_fsw::Event;
 use sepiida_fsw::abort::AbortReason;
 use sepiida_fsw::mission::MissionEvent;
+use sepiida_link::mapping::text_of;
 use sepiida_link::mavlink::dialects::common::*;
 use sepiida_link::mavlink::{MavlinkReader, MavlinkVersion};
+use sepiida_link::named_values::ValueKind;
 use sepiida_link::{
-    GliderMode, GroundConfig, GroundLink, Inbox, TelemetryRates, VehicleConfig, VehicleLink,
+    GliderMode, GroundConfig, GroundLink, Inbox, TelemetryRates, TelemetryValue, VehicleConfig,
+    VehicleLink,
 };
 
 fn decode_with_mavlink_crate(bytes: &[u8]) -> MavMessage {
@@ -83,15 +86,15 @@ fn telemetry_round_trips_into_the_ground_view() {
     assert_eq!(v.depth_healthy, Some(false));
     assert!((v.mass_cm().unwrap() - 3.0).abs() < 1e-5);
     assert!((v.bladder_cm3().unwrap() - 48.0).abs() < 1e-3);
-    assert!((v.named["MASS_CMD"] - 3.1).abs() < 1e-5);
-    assert!((v.named["BLAD_CMD"] - 50.0).abs() < 1e-3);
-    assert!((v.named["CTL_P"] - 1.0).abs() < 1e-5);
-    assert!((v.named["CTL_DEM"] - 1.1).abs() < 1e-5);
-    assert!((v.named["PIT_REF"] + 0.35f32.to_degrees()).abs() < 1e-4);
-    assert_eq!(v.named["STEP"], 2.0);
-    assert_eq!(v.named["MISSED"], 3.0);
-    // Every name fits NAMED_VALUE_FLOAT's 10 characters.
-    assert!(v.named.keys().all(|k| k.len() <= 10));
+    use TelemetryValue as T;
+    let value = |what| v.value(what).unwrap_or_else(|| panic!("no {what}"));
+    assert!((value(T::MassCmd) - 3.1).abs() < 1e-5);
+    assert!((value(T::BladderCmd) - 50.0).abs() < 1e-3);
+    assert!((value(T::CtlP) - 1.0).abs() < 1e-5);
+    assert!((value(T::CtlDemand) - 1.1).abs() < 1e-5);
+    assert!((value(T::PitchRef) + 0.35f32.to_degrees()).abs() < 1e-4);
+    assert_eq!(value(T::Step), 2.0);
+    assert_eq!(value(T::Missed), 3.0);
 
     // Independently: the mavlink crate decodes the same bytes.
     let msgs: Vec<MavMessage> = out.iter().map(|d| decode_with_mavlink_crate(d)).collect();
@@ -111,6 +114,77 @@ fn telemetry_round_trips_into_the_ground_view() {
         msgs.iter()
             .any(|m| matches!(m, MavMessage::SYS_STATUS(s) if s.voltage_battery == 11_700))
     );
+}
+
+/// Every value of the table, sent by the vehicle end and read by the ground end: each
+/// arrives under its wire name, in the table's order, with the value the mavlink crate reads
+/// from the same bytes.
+#[test]
+fn every_named_value_goes_from_the_vehicle_to_the_ground_view() {
+    let mut link = VehicleLink::new(VehicleConfig::default());
+    let mut ground = GroundLink::new(GroundConfig::default());
+    let mut out = Vec::new();
+    // This record has a running controller, a reference and a pump report: every value is due.
+    let rec = record(3.0, GliderMode::Mission, vec![]);
+    link.telemetry(3.0, GliderMode::Mission, &rec, &mut out);
+    let mut inbox = Inbox::default();
+    for d in &out {
+        ground.receive(3.0, d, &mut inbox);
+    }
+    let sent: Vec<(String, f32)> = out
+        .iter()
+        .filter_map(|d| match decode_with_mavlink_crate(d) {
+            MavMessage::NAMED_VALUE_FLOAT(n) => Some((text_of(&n.name), n.value)),
+            _ => None,
+        })
+        .collect();
+    let names: Vec<&str> = sent.iter().map(|(n, _)| n.as_str()).collect();
+    let table: Vec<&str> = TelemetryValue::all()
+        .map(TelemetryValue::wire_name)
+        .collect();
+    assert_eq!(names, table);
+    let v = ground.view();
+    for ((name, value), what) in sent.iter().zip(TelemetryValue::all()) {
+        assert_eq!(TelemetryValue::from_wire(name), Some(what));
+        assert_eq!(v.value(what), Some(*value), "{what}");
+        if what.spec().kind != ValueKind::Real {
+            assert_eq!(value.fract(), 0.0, "{what} = {value} is not whole");
+        }
+    }
+    assert_eq!(v.named.len(), table.len());
+
+    // Without a controller, a reference or a pump report, only what is always sent goes.
+    let bare = sepiida_fsw::CycleRecord {
+        reference: None,
+        controller: None,
+        bladder_volume_m3: None,
+        step: None,
+        mass_position_m: None,
+        ..rec
+    };
+    let mut link = VehicleLink::new(VehicleConfig::default());
+    let mut ground = GroundLink::new(GroundConfig::default());
+    out.clear();
+    link.telemetry(3.0, GliderMode::Idle, &bare, &mut out);
+    for d in &out {
+        ground.receive(3.0, d, &mut inbox);
+    }
+    let got: Vec<TelemetryValue> = ground.view().named.keys().copied().collect();
+    use TelemetryValue as T;
+    assert_eq!(
+        got,
+        [
+            T::MassCm,
+            T::MassCmd,
+            T::BladderCmd,
+            T::DepthM,
+            T::Step,
+            T::Missed
+        ]
+    );
+    assert_eq!(ground.view().value(T::Step), Some(-1.0));
+    // The mass position falls back to the command when the actuator reports none.
+    assert!((ground.view().mass_cm().unwrap() - 3.1).abs() < 1e-5);
 }
 
 #[test]

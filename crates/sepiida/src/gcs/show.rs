@@ -4,36 +4,16 @@ use std::fmt::Write as _;
 use std::io::{IsTerminal, Write};
 
 use sepiida_fsw::params::{ParamKind, Registry};
-use sepiida_link::mavlink::dialects::common::MavSeverity;
-use sepiida_link::{ParamEntry, StatusText, VehicleView};
+use sepiida_link::{ParamEntry, StatusText, TelemetryValue, VehicleView};
 
 use super::session::{Extra, Session};
-
-/// Errors and worse: what a refusal or an abort is reported as.
-pub fn is_error(t: &StatusText) -> bool {
-    (t.severity as u8) <= MavSeverity::MAV_SEVERITY_ERROR as u8
-}
-
-fn severity_name(s: MavSeverity) -> &'static str {
-    use MavSeverity::*;
-    match s {
-        MAV_SEVERITY_EMERGENCY => "EMERGENCY",
-        MAV_SEVERITY_ALERT => "ALERT",
-        MAV_SEVERITY_CRITICAL => "CRITICAL",
-        MAV_SEVERITY_ERROR => "ERROR",
-        MAV_SEVERITY_WARNING => "WARNING",
-        MAV_SEVERITY_NOTICE => "NOTICE",
-        MAV_SEVERITY_INFO => "INFO",
-        MAV_SEVERITY_DEBUG => "DEBUG",
-    }
-}
 
 /// One STATUSTEXT on a line of its own; errors and worse (aborts are EMERGENCY) start
 /// with `!!` so that they stand out in a scrolling view and can be grepped.
 pub fn text_line(t: &StatusText, vehicle_time_s: Option<f64>) -> String {
-    let mark = if is_error(t) { "!! " } else { "   " };
+    let mark = if t.is_error() { "!! " } else { "   " };
     let at = vehicle_time_s.map_or_else(|| "      ".to_string(), |v| format!("{v:>6.1}"));
-    format!("{mark}{at}  {:<9} {}", severity_name(t.severity), t.text)
+    format!("{mark}{at}  {:<9} {}", t.severity_name(), t.text)
 }
 
 /// True once everything `status` prints has arrived at least once.
@@ -121,18 +101,20 @@ pub fn status(s: &Session) -> String {
                 .map(|p| format!("{}°", signed(p.to_degrees(), 1)))
         )
     );
-    let mass_cmd = v.named.get("MASS_CMD").map_or_else(String::new, |c| {
-        format!(", command {} cm", signed(*c as f64, 2))
-    });
+    let mass_cmd = v
+        .value(TelemetryValue::MassCmd)
+        .map_or_else(String::new, |c| {
+            format!(", command {} cm", signed(c as f64, 2))
+        });
     let _ = writeln!(
         o,
         "mass      {}{mass_cmd}",
         or_dash(v.mass_cm().map(|m| format!("{} cm", signed(m as f64, 2))))
     );
+    // Without the pump's report, the bladder line already shows the command.
     let blad_cmd = v
-        .named
-        .get("BLAD_CMD")
-        .filter(|_| v.named.contains_key("BLAD_CM3"))
+        .value(TelemetryValue::BladderCmd)
+        .filter(|_| v.value(TelemetryValue::BladderCm3).is_some())
         .map_or_else(String::new, |c| format!(", command {c:.1} cm³"));
     let _ = writeln!(
         o,
@@ -150,15 +132,14 @@ pub fn status(s: &Session) -> String {
         health(v.pitch_healthy),
         health(v.depth_healthy)
     );
-    if let Some(step) = v.named.get("STEP") {
-        let step = if *step < 0.0 {
+    if let Some(step) = v.value(TelemetryValue::Step) {
+        let step = if step < 0.0 {
             "none".to_string()
         } else {
             format!("{step}")
         };
         let missed = v
-            .named
-            .get("MISSED")
+            .value(TelemetryValue::Missed)
             .map_or_else(String::new, |m| format!(", missed control deadlines {m}"));
         let _ = writeln!(o, "mission   step {step}{missed}");
     }
@@ -179,7 +160,7 @@ pub fn status(s: &Session) -> String {
         if s.signing { "on" } else { "off" }
     );
     if let Some(t) = v.texts.back() {
-        let _ = writeln!(o, "last text {} {}", severity_name(t.severity), t.text);
+        let _ = writeln!(o, "last text {} {}", t.severity_name(), t.text);
     }
     o
 }
@@ -310,7 +291,7 @@ pub fn param_table(list: &[ParamEntry]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use sepiida_link::mavlink::dialects::common::MavParamType;
+    use sepiida_link::mavlink::dialects::common::{MavParamType, MavSeverity};
 
     #[test]
     fn aborts_stand_out() {
