@@ -137,6 +137,38 @@ impl FtpList {
 /// Entries seen in one listing before we stop believing it (bounded memory).
 const MAX_ENTRIES: usize = 10_000;
 
+/// The entries of one ListDirectory reply added to `entries`, and how many items it held
+/// (the offset of the next request counts skipped ones too). An item is a kind byte, `F`
+/// (file: name, tab, size), `D` (directory: name) or `S` (skip), then the name; anything
+/// else, a name that is not UTF-8 included, is taken as it comes or skipped, never a panic.
+fn list_entries(data: &[u8], entries: &mut Vec<DirEntry>) -> u32 {
+    let mut n = 0u32;
+    for item in data.split(|&b| b == 0).filter(|i| !i.is_empty()) {
+        n += 1;
+        let Some((&kind, rest)) = item.split_first() else {
+            continue;
+        };
+        let rest = String::from_utf8_lossy(rest);
+        match kind {
+            b'F' => {
+                let (name, size) = rest.split_once('\t').unwrap_or((&rest, "0"));
+                entries.push(DirEntry {
+                    name: name.into(),
+                    size: size.trim().parse().unwrap_or(0),
+                    is_dir: false,
+                });
+            }
+            b'D' => entries.push(DirEntry {
+                name: rest.into(),
+                size: 0,
+                is_dir: true,
+            }),
+            _ => {}
+        }
+    }
+    n
+}
+
 impl Exchange for FtpList {
     type Output = Vec<DirEntry>;
 
@@ -162,28 +194,7 @@ impl Exchange for FtpList {
                 Some(Err(nak_error(&format!("listing {}", self.dir), code, text)))
             }
             FtpReply::Ack(p) => {
-                let mut n = 0u32;
-                for item in p.data.split(|&b| b == 0).filter(|i| !i.is_empty()) {
-                    n += 1;
-                    let s = String::from_utf8_lossy(item);
-                    let (kind, rest) = s.split_at(1);
-                    match kind {
-                        "F" => {
-                            let (name, size) = rest.split_once('\t').unwrap_or((rest, "0"));
-                            self.entries.push(DirEntry {
-                                name: name.into(),
-                                size: size.trim().parse().unwrap_or(0),
-                                is_dir: false,
-                            });
-                        }
-                        "D" => self.entries.push(DirEntry {
-                            name: rest.into(),
-                            size: 0,
-                            is_dir: true,
-                        }),
-                        _ => {}
-                    }
-                }
+                let n = list_entries(&p.data, &mut self.entries);
                 if n == 0 || self.entries.len() > MAX_ENTRIES {
                     return Some(Ok(std::mem::take(&mut self.entries)));
                 }
@@ -686,5 +697,41 @@ impl Exchange for FtpCrc {
                 Some(Err(nak_error(&format!("CRC of {}", self.path), code, text)))
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_listing_with_odd_bytes_is_read_not_panicked_on() {
+        let mut entries = Vec::new();
+        // A kind byte that starts a multi-byte character, a bare non-UTF-8 byte, a skip
+        // entry, a file with a non-ASCII name and a directory.
+        let data = "é-odd\0\u{ff}\0Sgone\0Fflüge.mcap\t42\0Dlogs\0".as_bytes();
+        let mut data = data.to_vec();
+        data.extend_from_slice(&[0xC3, 0x00, b'F', 0xFF, b'\t', b'7', 0x00]);
+        assert_eq!(list_entries(&data, &mut entries), 7);
+        assert_eq!(
+            entries,
+            [
+                DirEntry {
+                    name: "flüge.mcap".into(),
+                    size: 42,
+                    is_dir: false
+                },
+                DirEntry {
+                    name: "logs".into(),
+                    size: 0,
+                    is_dir: true
+                },
+                DirEntry {
+                    name: "\u{fffd}".into(),
+                    size: 7,
+                    is_dir: false
+                },
+            ]
+        );
     }
 }
