@@ -94,7 +94,7 @@ impl TextItem {
             severity: t.severity_name(),
             level: t.severity as u8,
             abort: mapping::is_abort_text(t.severity, &t.text),
-            error: is_error(t),
+            error: t.is_error(),
             text: t.text.clone(),
             vehicle_t_s,
             unix_ms: unix_ms(),

@@ -6,11 +6,11 @@
 //! side by side, so that an abort never waits behind a log download or a parameter set
 //! that is retrying: [`Lane::Abort`] holds nothing else.
 //!
-//! Cut by job: this module runs the session and the lanes; [`browser`] is what the browsers
-//! get (plot rows, texts, the state snapshot); the `telemetry` module turns the vehicle's
-//! frames into those; the `quality` module judges the link from sequence numbers.
+//! Cut by job: this module runs the session and the lanes; `browser` is what the browsers
+//! get (plot rows, texts, the state snapshot); `telemetry` turns the vehicle's frames into
+//! those; `quality` judges the link from the vehicle's sequence numbers.
 
-pub mod browser;
+mod browser;
 mod quality;
 mod telemetry;
 
