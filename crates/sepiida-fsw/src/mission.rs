@@ -691,6 +691,49 @@ pub enum MissionEvent {
     Complete,
 }
 
+/// For the operator: `step 1 started: yo`, `yo turn at the bottom, 8.02 m`, `mission
+/// complete`.
+impl std::fmt::Display for MissionEvent {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            MissionEvent::StepStarted { index, kind } => write!(f, "step {index} started: {kind}"),
+            MissionEvent::Turn { at, depth_m } => {
+                write!(f, "yo turn at the {at}, {depth_m:.2} m")
+            }
+            MissionEvent::Complete => f.write_str("mission complete"),
+        }
+    }
+}
+
+#[cfg(test)]
+mod mission_event_text {
+    use super::*;
+
+    #[test]
+    fn events_read_as_words_not_as_debug_text() {
+        let texts = [
+            MissionEvent::StepStarted {
+                index: 0,
+                kind: "hold_pitch",
+            },
+            MissionEvent::Turn {
+                at: TurnAt::Bottom,
+                depth_m: 8.016,
+            },
+            MissionEvent::Complete,
+        ]
+        .map(|e| e.to_string());
+        assert_eq!(
+            texts,
+            [
+                "step 0 started: hold_pitch",
+                "yo turn at the bottom, 8.02 m",
+                "mission complete"
+            ]
+        );
+    }
+}
+
 /// The two ends of a yo. Written `"bottom"` and `"top"` in logs and text.
 #[derive(
     Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, schemars::JsonSchema,

@@ -25,6 +25,7 @@
 //! - [`vehicle_sections`]: the vehicle file's `[[lifting_surface]]` and `[pressure_hull]`.
 //! - [`vehicle_edit`]: write results into a vehicle file's text, keeping its comments.
 //! - [`paper`]: the paper's Tables II and III, for comparison.
+//! - [`analysis`]: all of the above for one hull in one call, the numbers of `sepiida hull`.
 //!
 //! ```
 //! use sepiida_hull::{AddedMass, BodyProperties, LambFactors, MyringHull};
@@ -49,6 +50,7 @@
 #![warn(missing_docs)]
 
 pub mod added_mass;
+pub mod analysis;
 pub mod depth_rating;
 pub mod drag_lift;
 pub mod end_cap;

@@ -370,7 +370,7 @@ pub fn run<P: FlightTarget>(plant: &mut P, w: Wiring<'_>) -> LoopReport {
 fn announce(rec: &CycleRecord) {
     for e in &rec.events {
         match e {
-            Event::Mission(m) => eprintln!("t {:.2} s: {m:?}", rec.t_s),
+            Event::Mission(m) => eprintln!("t {:.2} s: {m}", rec.t_s),
             Event::Abort(reason) => {
                 eprintln!("t {:.2} s: ABORT {}: {reason}", rec.t_s, reason.code())
             }

@@ -429,8 +429,35 @@ fn load_saved_mission(dir: &DataDir, fsw: &mut FlightSoftware) {
             .map(|()| name)
             .map_err(|e| e.to_string())
     }) {
-        Ok(name) => eprintln!("mission {name} loaded from {}", path.display()),
+        Ok(name) => eprintln!("{}", saved_mission_notice(&name, &path)),
         Err(e) => eprintln!("warning: {} not loaded: {e}", path.display()),
+    }
+}
+
+/// The start-up line for a mission carried over from the last session: an operator who
+/// forgot it would otherwise start the old mission, so it says how to be rid of it.
+fn saved_mission_notice(name: &str, path: &std::path::Path) -> String {
+    format!(
+        "mission {name} loaded from {} (the last one accepted, kept across restarts; upload \
+         another, or delete that file before the start, to clear it)",
+        path.display()
+    )
+}
+
+#[cfg(test)]
+mod saved_mission_tests {
+    use super::saved_mission_notice;
+
+    #[test]
+    fn the_carried_over_mission_is_named_with_its_file_and_how_to_clear_it() {
+        let path = std::path::Path::new("fly-data/mission.toml");
+        let text = saved_mission_notice("yo-2-8m", path);
+        assert!(
+            text.starts_with("mission yo-2-8m loaded from fly-data/mission.toml"),
+            "{text}"
+        );
+        assert!(text.contains("delete that file"), "{text}");
+        assert!(!text.contains('\n'), "one line: {text}");
     }
 }
 

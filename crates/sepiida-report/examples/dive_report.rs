@@ -54,6 +54,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             // Depth grows downward, as oceanographers draw it.
             Panel::new("depth z (m)", vec![Line::solid("depth", "z")]).y_increasing_down(),
         ],
+        markers: Vec::new(),
     };
 
     table.write_csv(std::fs::File::create(stem.with_extension("csv"))?)?;

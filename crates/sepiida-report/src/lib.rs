@@ -40,6 +40,7 @@
 //!         "pitch θ (deg)",
 //!         vec![Line::solid("pitch", "θ"), Line::dashed("pitch_cmd", "θ command")],
 //!     )],
+//!     markers: Vec::new(),
 //! };
 //! sepiida_report::render_png(&table, &figure, "dive.png".as_ref())?;
 //! sepiida_report::render_svg(&table, &figure, "dive.svg".as_ref())?;
@@ -56,7 +57,7 @@ use std::path::PathBuf;
 
 pub use number::{CsvWriter, push_f64};
 pub use plot::{
-    Figure, Line, LineStyle, MAX_PANELS, PANEL_HEIGHT_PX, Panel, WIDTH_PX, register_font,
+    Figure, Line, LineStyle, MAX_PANELS, Marker, PANEL_HEIGHT_PX, Panel, WIDTH_PX, register_font,
     render_png, render_svg,
 };
 pub use table::{Column, TimeTable, csv_identifier};

@@ -56,6 +56,7 @@ fn figure() -> Figure {
             ),
             Panel::new("depth z (m)", vec![Line::solid("depth", "z")]).y_increasing_down(),
         ],
+        markers: Vec::new(),
     }
 }
 

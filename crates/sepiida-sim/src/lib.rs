@@ -19,6 +19,7 @@ pub mod integrate;
 pub mod run;
 pub mod scenario;
 pub mod sitl;
+pub mod sitl_analysis;
 
 pub use batch::{LANES, can_batch, run_batch};
 pub use integrate::{

@@ -19,6 +19,7 @@ use sepiida_model::{HullShape, PAPER_VEHICLE_TOML};
 
 use crate::failure::{Classify, Failure};
 use crate::inputs::load_vehicle;
+use crate::output::run_out_dir;
 
 /// Arguments of `sepiida hull`.
 #[derive(Debug, Args)]
@@ -40,7 +41,10 @@ pub struct HullArgs {
     /// With --write/--write-to: leave [hydrodynamics] as it is, write only [added_mass].
     #[arg(long)]
     keep_hydrodynamics: bool,
-    /// Output folder for profile.png/.svg, profile.csv and report.txt [default: out/hull].
+    /// Output folder for report.txt, profile.csv and the profile and planform figures
+    /// (PNG/SVG); one holding files of an earlier `hull` is reused, one holding anything else
+    /// refused [default: out/hull, or out/hull-2, -3, … when that holds a report: a fresh
+    /// folder per run].
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
     /// Write report.txt and profile.csv only, not the PNG/SVG figures.
@@ -150,13 +154,12 @@ pub fn run(args: HullArgs) -> Result<ExitCode, Failure> {
     let text = report::render(&vehicle, &origin, &request, &result);
     print!("{text}");
 
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| Path::new("out").join("hull"));
-    fs::create_dir_all(&out)
-        .with_context(|| format!("cannot create the output folder {}", out.display()))
-        .run_failed()?;
+    let out = run_out_dir(
+        args.out.as_deref(),
+        &Path::new("out").join("hull"),
+        report::REPORT,
+        &report::OUTPUT_FILES,
+    )?;
     report::write_outputs(&out, &request, &text, !args.no_plots).run_failed()?;
     println!("Wrote {}", out.display());
 

@@ -5,7 +5,7 @@
 mod report;
 mod vehicle;
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::{anyhow, bail};
@@ -17,6 +17,7 @@ use sepiida_ident::glider::{
 };
 
 use crate::failure::{Classify, Failure};
+use crate::output::run_out_dir;
 
 /// Arguments of `sepiida ident`.
 #[derive(Debug, Args)]
@@ -132,7 +133,9 @@ struct GliderArgs {
     /// restarts at each piece.
     #[arg(long, value_name = "S", default_value_t = 60.0)]
     max_gap_s: f64,
-    /// Output folder, created if missing [default: out/ident].
+    /// Output folder, created if missing; one holding files of an earlier `ident glider` is
+    /// reused, one holding anything else refused [default: out/ident, or out/ident-2, -3, …
+    /// when that holds a run: a fresh folder per run].
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
     /// Write only summary.txt and series.csv, not the figures.
@@ -285,10 +288,12 @@ fn glider(args: GliderArgs) -> Result<ExitCode, Failure> {
     let loaded = load::load(&args.files, args.cache.as_deref(), settings.max_gap_s).bad_input()?;
     let fitted = fit_glider(&loaded.series, &loaded.glider(), &settings).map_err(fit_failure)?;
 
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("out/ident"));
+    let out = run_out_dir(
+        args.out.as_deref(),
+        Path::new("out/ident"),
+        report::SUMMARY,
+        &report::OUTPUT_FILES,
+    )?;
     let (dmin, dmax) = settings.depth;
     let (smin, smax) = settings.score_depth.unwrap_or(settings.depth);
     let run = report::Run {

@@ -1,5 +1,5 @@
-//! Output helpers shared by the commands that run something long and write its time series
-//! (`simulate`, `sitl`): the progress bar, the CSV, and the output folder.
+//! Output helpers shared by the commands that write results (`simulate`, `sitl`, `hull`,
+//! `ident`): the progress bar, the CSV, and the output folder.
 
 use anyhow::{Context, anyhow};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -91,6 +91,25 @@ pub fn prepare_out_dir(dir: &Path, ours: &[&str]) -> Result<(), Failure> {
         .run_failed()
 }
 
+/// Where a run writes its files (`ours`; `marker` is the one every finished run leaves):
+/// with `--out`, that folder, made ready by [`prepare_out_dir`] (a folder holding only this
+/// command's files is reused, anything else refused); without it a fresh folder per run,
+/// `default`, then `default-2`, … ([`fresh_run_dir`]), so that a rerun never replaces the
+/// results of the one before.
+pub fn run_out_dir(
+    out: Option<&Path>,
+    default: &Path,
+    marker: &str,
+    ours: &[&str],
+) -> Result<PathBuf, Failure> {
+    let dir = match out {
+        Some(dir) => dir.to_path_buf(),
+        None => fresh_run_dir(default, marker),
+    };
+    prepare_out_dir(&dir, ours)?;
+    Ok(dir)
+}
+
 /// A folder for a run that must not reuse an earlier one (its flight log is a record):
 /// `base`, or when that already holds `log`, the first of `base-2`, `base-3`, … that does
 /// not. Not created here.
@@ -154,6 +173,33 @@ mod tests {
                 .unwrap()
         );
         assert!(e.contains("is a file, not a folder"), "{e}");
+        let _ = fs::remove_dir_all(&root);
+    }
+
+    #[test]
+    fn a_run_without_out_gets_a_fresh_folder_and_one_with_out_reuses_it() {
+        let root = scratch("run");
+        let base = root.join("fig15");
+        let ours = ["summary.txt", "a.csv"];
+        assert_eq!(
+            run_out_dir(None, &base, "summary.txt", &ours).unwrap(),
+            base
+        );
+        fs::write(base.join("summary.txt"), "first run").unwrap();
+        let second = run_out_dir(None, &base, "summary.txt", &ours).unwrap();
+        assert_eq!(second, root.join("fig15-2"));
+        assert!(second.is_dir());
+        assert_eq!(
+            fs::read_to_string(base.join("summary.txt")).unwrap(),
+            "first run",
+            "the first run's results are kept"
+        );
+        // Named with --out: the same folder, this command's old files cleared.
+        assert_eq!(
+            run_out_dir(Some(&base), &base, "summary.txt", &ours).unwrap(),
+            base
+        );
+        assert!(!base.join("summary.txt").exists());
         let _ = fs::remove_dir_all(&root);
     }
 

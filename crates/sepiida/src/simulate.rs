@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
-use crate::output::{PROGRESS_STEPS, prepare_out_dir, progress_bar};
+use crate::output::{PROGRESS_STEPS, progress_bar, run_out_dir};
 use anyhow::Context;
 use clap::Args;
 use sepiida_report::{render_png, render_svg};
@@ -32,7 +32,9 @@ pub struct SimulateArgs {
     /// Vehicle file (TOML). Without it, the built-in paper vehicle (vehicles/sepiida.toml).
     #[arg(long, value_name = "FILE")]
     pub vehicle: Option<PathBuf>,
-    /// Output folder, created if missing [default: out/<scenario name>].
+    /// Output folder, created if missing; one holding files of an earlier run of `simulate`
+    /// is reused, one holding anything else refused [default: out/<scenario name>, or
+    /// out/<scenario name>-2, -3, … when that holds a run: a fresh folder per run].
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Write only timeseries.csv and summary.txt, not the PNG/SVG figures.
@@ -40,7 +42,8 @@ pub struct SimulateArgs {
     pub no_plots: bool,
 }
 
-/// Every file `simulate` writes: a folder holding only these is an earlier run, rerun into.
+/// Every file `simulate` writes: a folder holding only these is an earlier run, rerun into
+/// when named with --out. The summary is written last: a folder with one holds a run.
 const OUTPUT_FILES: [&str; 6] = [
     "timeseries.csv",
     "pitch.png",
@@ -57,11 +60,12 @@ pub fn run(req: &SimulateArgs) -> Result<ExitCode, Failure> {
 
     // The scenario name is validated to letters, digits, '-' and '_', so it is a safe
     // folder name.
-    let out_dir = req
-        .out
-        .clone()
-        .unwrap_or_else(|| Path::new("out").join(&scenario.name));
-    prepare_out_dir(&out_dir, &OUTPUT_FILES)?;
+    let out_dir = run_out_dir(
+        req.out.as_deref(),
+        &Path::new("out").join(&scenario.name),
+        "summary.txt",
+        &OUTPUT_FILES,
+    )?;
 
     let csv_path = out_dir.join("timeseries.csv");
     let mut sink =

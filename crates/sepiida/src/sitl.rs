@@ -5,7 +5,6 @@
 //! Also the tools around it: `sepiida params` (list, check, set a parameter file) and
 //! `sepiida mission check`.
 
-mod analysis;
 pub mod mission_cmd;
 mod pacing;
 pub mod params_cmd;
@@ -22,14 +21,12 @@ use std::time::Instant;
 use crate::output::{PROGRESS_STEPS, fresh_run_dir, progress_bar, write_csv};
 use anyhow::{Context, anyhow};
 use clap::Args;
-use sepiida_fsw::abort::Warning;
-use sepiida_fsw::{AbortReason, Event};
 use sepiida_report::{render_png, render_svg};
 use sepiida_sim::sitl::{FaultAt, Sitl, SitlConfig, SitlEnd};
+use sepiida_sim::sitl_analysis::{self as analysis, Row, RunEvents};
 
 use crate::failure::{Classify, Failure};
 use crate::inputs::load_vehicle;
-use analysis::Row;
 use flight_log::FlightLog;
 use sepiida_onboard::{flight_log, params_file};
 use setup::ParamOverride;
@@ -189,10 +186,7 @@ pub fn run(a: SitlArgs) -> Result<ExitCode, Failure> {
     };
     let mut rows: Vec<Row> = Vec::new();
     let mut log_error = None;
-    let mut abort: Option<(f64, AbortReason)> = None;
-    let mut surfaced = None;
-    let mut warnings = Vec::new();
-    let mut missed = 0;
+    let mut events = RunEvents::default();
     let mut sitl = Sitl::new(cfg);
     let started = Instant::now();
     let result = sitl.run(|r, t| {
@@ -203,25 +197,7 @@ pub fn run(a: SitlArgs) -> Result<ExitCode, Failure> {
         {
             log_error = Some(e);
         }
-        for e in &r.events {
-            match e {
-                Event::Abort(reason) if abort.is_none() => abort = Some((r.t_s, reason.clone())),
-                // Without a valid depth the flight software presumes it (RECOV_ASC_MIN).
-                Event::Surfaced => surfaced = Some((r.t_s, !r.depth.validity.is_valid())),
-                Event::Warning(Warning::Depth { depth_m }) => {
-                    warnings.push((r.t_s, format!("depth {depth_m:.2} m, past DEP_WARN")))
-                }
-                Event::DeviceFault(d) => {
-                    warnings.push((r.t_s, format!("{d} read or command failed")))
-                }
-                Event::TareRefused { depth_m } => warnings.push((
-                    r.t_s,
-                    format!("tare refused at {depth_m:.2} m (not at the surface)"),
-                )),
-                _ => {}
-            }
-        }
-        missed = r.missed_deadlines;
+        events.observe(r);
         rows.push(Row::new(r, t));
         if rows.len().is_multiple_of(50) {
             let fraction = (r.t_s / mission.time_limit_s).min(1.0);
@@ -264,12 +240,14 @@ pub fn run(a: SitlArgs) -> Result<ExitCode, Failure> {
             Some(d) => format!("SITL {}: {d} ({})", mission.name, vehicle.name),
             None => format!("SITL {} ({})", mission.name, vehicle.name),
         };
+        let markers = report::mode_markers(&rows, events.abort.as_ref().map(|(_, r)| r));
+        let has_reference = rows.iter().any(|r| r.reference_rad.is_some());
         for (stem, figure) in [
             (
                 "pitch",
-                report::pitch(&title, rows.iter().any(|r| r.reference_rad.is_some())),
+                report::pitch(&title, has_reference, markers.clone()),
             ),
-            ("depth", report::depth(&title)),
+            ("depth", report::depth(&title, markers.clone())),
         ] {
             let png = out_dir.join(format!("{stem}.png"));
             render_png(&table, &figure, &png).run_failed()?;
@@ -303,16 +281,16 @@ pub fn run(a: SitlArgs) -> Result<ExitCode, Failure> {
         seed: a.seed,
         end: &end,
         time_cap_s,
-        abort: abort.as_ref().map(|(t, r)| (*t, r)),
-        surfaced,
+        abort: events.abort.as_ref().map(|(t, r)| (*t, r)),
+        surfaced: events.surfaced,
         // Each cycle holds its commands for one period after its record's time.
         simulated_s: last.map_or(0.0, |r| r.t_s + period_s),
         cycles: rows.len() as u64,
         period_s,
         wall,
-        missed_deadlines: missed,
+        missed_deadlines: events.missed_deadlines,
         host_overruns: pacer.as_ref().map(|p| p.overruns),
-        warnings: &warnings,
+        warnings: &events.warnings,
         final_depth_m: last.map_or(f64::NAN, |r| r.depth_true_m),
         final_pitch_deg: last.map_or(f64::NAN, |r| r.pitch_true_rad.to_degrees()),
         tracking: &tracking,

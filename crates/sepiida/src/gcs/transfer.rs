@@ -89,8 +89,14 @@ pub fn log_list(ep: &Endpoints) -> Result<(), Fail> {
     for e in &entries {
         println!("{:<32} {:>12} bytes", e.name, e.size);
     }
-    println!("{} logs in {LOG_DIR}", entries.len());
+    println!("{}", log_count(entries.len()));
     Ok(())
+}
+
+/// The count under `log list`: the logs are on the vehicle, not in a folder of this machine
+/// (the FTP path would read like one).
+fn log_count(n: usize) -> String {
+    format!("{n} {} on the vehicle", if n == 1 { "log" } else { "logs" })
 }
 
 pub fn log_download(ep: &Endpoints, name: &str, out: Option<&Path>) -> Result<(), Fail> {
@@ -309,5 +315,17 @@ fn log_summary(bytes: &[u8]) -> String {
                 topics.join(", ")
             )
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_log_count_is_singular_for_one() {
+        assert_eq!(log_count(0), "0 logs on the vehicle");
+        assert_eq!(log_count(1), "1 log on the vehicle");
+        assert_eq!(log_count(2), "2 logs on the vehicle");
     }
 }

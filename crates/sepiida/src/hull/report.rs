@@ -1,18 +1,16 @@
-//! The numbers of `sepiida hull` and their text report, side by side with the paper.
+//! The text report of `sepiida hull`, side by side with the paper, and the files it writes;
+//! the numbers are `sepiida_hull::analysis`'s.
 
 use std::fmt::Write as _;
 use std::path::Path;
 
 use anyhow::Context;
-use sepiida_hull::drag_lift::{self, Contribution, EstimateSettings};
+pub use sepiida_hull::analysis::HullAnalysis;
+use sepiida_hull::analysis::{self, AnalysisError};
+use sepiida_hull::drag_lift::Contribution;
 use sepiida_hull::paper::{self, Published};
-use sepiida_hull::pressure_hull::{CollapseInputs, wall_for_safety_factor, water_pressure};
 use sepiida_hull::vehicle_sections::{AftClosureKind, NoseCapKind, PressureHullSpec};
-use sepiida_hull::{
-    AddedMass, AddedMassBreakdown, BodyProperties, BuoyancyBalance, Collapse, DepthRating,
-    DragLiftEstimate, EdgeSupport, LambFactors, LiftingSurface, MyringHull, Orientation,
-    PressureHull, TailShell, Tube, TubeCheck,
-};
+use sepiida_hull::{AddedMass, EdgeSupport, LiftingSurface, MyringHull, Orientation};
 use sepiida_model::Vehicle;
 use sepiida_report::{Figure, Line, Panel, TimeTable, render_png, render_svg};
 
@@ -30,97 +28,24 @@ pub struct Request {
     pub reference_speed_m_s: f64,
 }
 
-/// Everything the report computes.
-#[derive(Debug, Clone)]
-pub struct HullResult {
-    pub props: BodyProperties,
-    pub balance: BuoyancyBalance,
-    pub lamb: LambFactors,
-    pub added: AddedMassBreakdown,
-    pub added_about_nose: AddedMass,
-    pub estimate: DragLiftEstimate,
-    pub pressure: PressureHull,
-    pub rating: DepthRating,
-    pub check: TubeCheck,
-    pub collapse: Collapse,
-    /// Walls giving the paper's 9.56 at 100 m by thin hoop, von Mises, perfect buckling and
-    /// collapse with ovality.
-    pub walls_for_body: [Option<f64>; 4],
-    /// The tail wall giving the paper's 8.16 at 100 m by our tail membrane analysis.
-    pub tail_wall_for_tail: Option<f64>,
-    /// The tail membrane's largest von Mises stress and the body's thin-wall one, over p,
-    /// for the same wall as the body.
-    pub tail_and_body_stress_per_pa: (f64, f64),
-}
-
-pub fn compute(vehicle: &Vehicle, req: &Request) -> anyhow::Result<HullResult> {
-    let rho = vehicle.water_density_kg_m3;
-    let g = vehicle.gravity_m_s2;
-    let body = req.hull.body();
-    let props = BodyProperties::of(&body);
-    let balance = BuoyancyBalance::new(
-        props.volume_m3,
-        vehicle.mass_total_kg,
-        vehicle.bladder.capacity_m3,
-        rho,
-    );
-    let lamb = LambFactors::prolate(props.length_m / props.max_diameter_m);
-    let cb = props.centre_of_buoyancy_m;
-    let added = AddedMass::breakdown(&body, &req.surfaces, cb, rho);
-    let added_about_nose = AddedMass::bare_hull(&body, 0.0, rho);
-    let settings = EstimateSettings {
-        rho,
+/// The library's analysis of the request, on the vehicle's water, mass and bladder.
+pub fn compute(vehicle: &Vehicle, req: &Request) -> anyhow::Result<HullAnalysis> {
+    let inputs = analysis::Inputs {
+        hull: &req.hull,
+        surfaces: &req.surfaces,
+        pressure: &req.pressure,
+        depth_m: req.depth_m,
         reference_speed_m_s: req.reference_speed_m_s,
-        ..EstimateSettings::default()
+        water: analysis::Water {
+            density_kg_m3: vehicle.water_density_kg_m3,
+            gravity_m_s2: vehicle.gravity_m_s2,
+        },
+        vehicle_mass_kg: vehicle.mass_total_kg,
+        bladder_capacity_m3: vehicle.bladder.capacity_m3,
     };
-    let estimate = drag_lift::estimate(&body, &req.surfaces, cb, &settings)?;
-    let pressure = req.pressure.build(&req.hull);
-    pressure
-        .tube
-        .validate()
-        .map_err(|e| anyhow::anyhow!("--wall-mm/--unsupported-mm: {e}"))?;
-    let rating = DepthRating::of(&pressure);
-    let m = &pressure.material;
-    let check = pressure.tube.check(m, req.depth_m, rho, g);
-    let collapse = pressure.tube.collapse(m, &pressure.collapse);
-    let (r, l) = (
-        pressure.tube.outer_radius_m,
-        pressure.tube.unsupported_length_m,
-    );
-    let at_100 = |t: &Tube| t.check(m, 100.0, rho, g);
-    let p100 = water_pressure(100.0, rho, g);
-    let body_sf = paper::SAFETY_FACTOR_BODY_100M;
-    let inputs: CollapseInputs = pressure.collapse;
-    let walls_for_body = [
-        wall_for_safety_factor(r, l, body_sf, |t| at_100(t).safety_thin_hoop),
-        wall_for_safety_factor(r, l, body_sf, |t| at_100(t).safety_von_mises),
-        wall_for_safety_factor(r, l, body_sf, |t| at_100(t).safety_buckling),
-        wall_for_safety_factor(r, l, body_sf, |t| t.collapse(m, &inputs).collapse_pa / p100),
-    ];
-    let tail_at = |wall: f64| TailShell::of(&req.hull, wall);
-    let tail_wall_for_tail = wall_for_safety_factor(r, l, paper::SAFETY_FACTOR_TAIL_100M, |t| {
-        tail_at(t.wall_m).yield_pressure(m) / p100
-    });
-    let wall = pressure.tube.wall_m;
-    let tail_and_body_stress_per_pa = (
-        tail_at(wall).membrane().von_mises_per_pa,
-        // The body's thin-wall von Mises, (√3/2) pR/t: membrane against membrane.
-        0.5 * 3f64.sqrt() * pressure.tube.thin_hoop_stress(1.0),
-    );
-    Ok(HullResult {
-        props,
-        balance,
-        lamb,
-        added,
-        added_about_nose,
-        estimate,
-        pressure,
-        rating,
-        check,
-        collapse,
-        walls_for_body,
-        tail_wall_for_tail,
-        tail_and_body_stress_per_pa,
+    analysis::analyse(&inputs).map_err(|e| match e {
+        AnalysisError::Tube(e) => anyhow::anyhow!("--wall-mm/--unsupported-mm: {e}"),
+        e @ AnalysisError::Estimate(_) => e.into(),
     })
 }
 
@@ -218,7 +143,7 @@ fn orientation_text(o: &Orientation) -> String {
     }
 }
 
-pub fn render(vehicle: &Vehicle, origin: &Origin, req: &Request, r: &HullResult) -> String {
+pub fn render(vehicle: &Vehicle, origin: &Origin, req: &Request, r: &HullAnalysis) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "Hull of {} ({origin})", vehicle.name);
     geometry(&mut s, vehicle, req, r);
@@ -230,7 +155,7 @@ pub fn render(vehicle: &Vehicle, origin: &Origin, req: &Request, r: &HullResult)
     s
 }
 
-fn geometry(s: &mut String, vehicle: &Vehicle, req: &Request, r: &HullResult) {
+fn geometry(s: &mut String, vehicle: &Vehicle, req: &Request, r: &HullAnalysis) {
     let h = &req.hull;
     let p = &r.props;
     let mm = |m: f64| m * 1e3;
@@ -304,7 +229,7 @@ fn geometry(s: &mut String, vehicle: &Vehicle, req: &Request, r: &HullResult) {
     line("plan area", format!("{:.4} m²", p.plan_area_m2));
 }
 
-fn surfaces(s: &mut String, req: &Request, r: &HullResult) {
+fn surfaces(s: &mut String, req: &Request, r: &HullAnalysis) {
     let mm = |m: f64| m * 1e3;
     if req.surfaces.is_empty() {
         let _ = writeln!(
@@ -354,7 +279,7 @@ fn surfaces(s: &mut String, req: &Request, r: &HullResult) {
     }
 }
 
-fn hydrostatics(s: &mut String, vehicle: &Vehicle, r: &HullResult) {
+fn hydrostatics(s: &mut String, vehicle: &Vehicle, r: &HullAnalysis) {
     let b = &r.balance;
     let _ = writeln!(
         s,
@@ -417,7 +342,7 @@ fn part_names(req: &Request) -> Vec<String> {
         .collect()
 }
 
-fn added_mass(s: &mut String, req: &Request, r: &HullResult) {
+fn added_mass(s: &mut String, req: &Request, r: &HullAnalysis) {
     let b = &r.added;
     let parts: Vec<AddedMass> = std::iter::once(b.hull)
         .chain(b.surfaces.iter().copied())
@@ -502,7 +427,7 @@ fn added_mass(s: &mut String, req: &Request, r: &HullResult) {
     );
 }
 
-fn hydrodynamics(s: &mut String, req: &Request, r: &HullResult) {
+fn hydrodynamics(s: &mut String, req: &Request, r: &HullAnalysis) {
     let e = &r.estimate;
     let parts: Vec<&Contribution> = std::iter::once(&e.hull)
         .chain(e.surface_contributions.iter())
@@ -582,7 +507,7 @@ fn hydrodynamics(s: &mut String, req: &Request, r: &HullResult) {
     }
 }
 
-fn pressure(s: &mut String, req: &Request, r: &HullResult, vehicle: &Vehicle) {
+fn pressure(s: &mut String, req: &Request, r: &HullAnalysis, vehicle: &Vehicle) {
     let (rho, g) = (vehicle.water_density_kg_m3, vehicle.gravity_m_s2);
     let mm = |m: f64| m * 1e3;
     let mpa = |pa: f64| pa * 1e-6;
@@ -763,30 +688,65 @@ fn pressure(s: &mut String, req: &Request, r: &HullResult, vehicle: &Vehicle) {
     );
 }
 
+/// How much of a surface's span a view shows: |sin φ| from the side, |cos φ| from above.
+fn span_shown(f: &LiftingSurface, side: bool) -> f64 {
+    let phi = f.orientation.roll_rad();
+    if side { phi.sin() } else { phi.cos() }.abs()
+}
+
+/// Whether a view shows the surface at all, rather than edge-on.
+fn seen_in(f: &LiftingSurface, side: bool) -> bool {
+    span_shown(f, side) >= 1e-3
+}
+
+/// A view's title. It names the surfaces it shows: wings seen edge-on from the side are not
+/// drawn there, so the side view does not claim them.
+fn view_title(req: &Request, side: bool) -> String {
+    let hull = &req.hull;
+    let names: Vec<&str> = req
+        .surfaces
+        .iter()
+        .filter(|f| seen_in(f, side))
+        .map(|f| f.name.as_str())
+        .collect();
+    format!(
+        "Myring hull (paper Table I; n = {}, θ = {:.0}°){}: {} view",
+        hull.nose_exponent,
+        hull.tail_angle_rad.to_degrees(),
+        if names.is_empty() {
+            String::new()
+        } else {
+            format!(" with {}", names.join(", "))
+        },
+        if side { "side" } else { "plan" }
+    )
+}
+
 /// The outline of the hull, top then bottom, as one closed line, and the planform of every
-/// surface whose projection on the view is not edge-on, NaN between the pieces. `side`:
-/// the x–z view (vertical fins show), else the x–y view (wings show).
+/// surface whose projection on the view is not edge-on, NaN between the pieces; both
+/// coordinates in mm. `side`: the x–z view (vertical fins show), else the x–y view (wings
+/// show).
 fn outline(req: &Request, side: bool) -> (Vec<f64>, Vec<f64>) {
     let body = req.hull.body();
     let pts = body.sample(600);
-    let mut x: Vec<f64> = pts.iter().map(|p| p.0).collect();
-    let mut y: Vec<f64> = pts.iter().map(|p| p.1 * 1e3).collect();
+    let mm = |m: f64| m * 1e3;
+    let mut x: Vec<f64> = pts.iter().map(|p| mm(p.0)).collect();
+    let mut y: Vec<f64> = pts.iter().map(|p| mm(p.1)).collect();
     for p in pts.iter().rev() {
-        x.push(p.0);
-        y.push(-p.1 * 1e3);
+        x.push(mm(p.0));
+        y.push(-mm(p.1));
     }
     for f in &req.surfaces {
-        let phi = f.orientation.roll_rad();
-        let shown = if side { phi.sin() } else { phi.cos() }.abs();
-        if shown < 1e-3 {
+        if !seen_in(f, side) {
             continue;
         }
+        let shown = span_shown(f, side);
         let root = |xr: f64| body.radius(xr);
         let (le0, te0) = (f.leading_edge_at(0.0), f.trailing_edge_at(0.0));
         let (le1, te1) = (f.leading_edge_at(f.span_m), f.trailing_edge_at(f.span_m));
         for sign in [1.0, -1.0] {
-            let y_at = |xr: f64, span: f64| sign * (root(xr) + span * shown) * 1e3;
-            x.push(le0);
+            let y_at = |xr: f64, span: f64| sign * mm(root(xr) + span * shown);
+            x.push(mm(le0));
             y.push(f64::NAN);
             for (xx, yy) in [
                 (le0, y_at(le0, 0.0)),
@@ -794,7 +754,7 @@ fn outline(req: &Request, side: bool) -> (Vec<f64>, Vec<f64>) {
                 (te1, y_at(te0, f.span_m)),
                 (te0, y_at(te0, 0.0)),
             ] {
-                x.push(xx);
+                x.push(mm(xx));
                 y.push(yy);
             }
         }
@@ -802,7 +762,20 @@ fn outline(req: &Request, side: bool) -> (Vec<f64>, Vec<f64>) {
     (x, y)
 }
 
-/// profile.csv, report.txt and (with `plots`) profile.png/.svg in `out`.
+/// The report's file, written by every run.
+pub const REPORT: &str = "report.txt";
+
+/// Every file `hull` writes in its output folder.
+pub const OUTPUT_FILES: [&str; 6] = [
+    REPORT,
+    "profile.csv",
+    "profile.png",
+    "profile.svg",
+    "planform.png",
+    "planform.svg",
+];
+
+/// profile.csv, report.txt and (with `plots`) the side and plan views in `out`.
 pub fn write_outputs(out: &Path, req: &Request, text: &str, plots: bool) -> anyhow::Result<()> {
     let hull = &req.hull;
     let pts = hull.body().sample(600);
@@ -815,7 +788,7 @@ pub fn write_outputs(out: &Path, req: &Request, text: &str, plots: bool) -> anyh
     // The table's time axis is the axial coordinate here: say so in the header.
     let csv_text = String::from_utf8(buf)?.replacen("time_s", "x_m", 1);
     std::fs::write(&csv, csv_text).with_context(|| format!("cannot write {}", csv.display()))?;
-    let report = out.join("report.txt");
+    let report = out.join(REPORT);
     std::fs::write(&report, text).with_context(|| format!("cannot write {}", report.display()))?;
     if plots {
         // One closed outline per view, in its own figure: a single line needs no legend,
@@ -826,33 +799,25 @@ pub fn write_outputs(out: &Path, req: &Request, text: &str, plots: bool) -> anyh
         let (xp, plan) = outline(req, false);
         let mut plan_table = TimeTable::new(xp);
         plan_table.push_column("plan", "mm", plan)?;
-        let title = format!(
-            "Myring hull (paper Table I; n = {}, θ = {:.0}°){}",
-            hull.nose_exponent,
-            hull.tail_angle_rad.to_degrees(),
-            if req.surfaces.is_empty() {
-                String::new()
-            } else {
-                let names: Vec<&str> = req.surfaces.iter().map(|f| f.name.as_str()).collect();
-                format!(" with {}", names.join(", "))
-            }
-        );
-        let x_label = "axial position x aft of the nose tip (m)".to_string();
+        // The same unit on both axes, so that the shape is not distorted in the reading.
+        let x_label = "axial position x aft of the nose tip (mm)".to_string();
         let side_fig = Figure {
-            title: format!("{title}: side view"),
+            title: view_title(req, true),
             x_label: x_label.clone(),
             panels: vec![Panel::new(
                 "height z (mm)",
                 vec![Line::solid("side", "side view")],
             )],
+            markers: Vec::new(),
         };
         let plan_fig = Figure {
-            title: format!("{title}: plan view"),
+            title: view_title(req, false),
             x_label,
             panels: vec![Panel::new(
                 "half-width y (mm)",
                 vec![Line::solid("plan", "plan view")],
             )],
+            markers: Vec::new(),
         };
         render_png(&fig_table, &side_fig, &out.join("profile.png"))?;
         render_svg(&fig_table, &side_fig, &out.join("profile.svg"))?;
@@ -860,4 +825,69 @@ pub fn write_outputs(out: &Path, req: &Request, text: &str, plots: bool) -> anyh
         render_svg(&plan_table, &plan_fig, &out.join("planform.svg"))?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn request(surfaces: Vec<LiftingSurface>) -> Request {
+        let hull = MyringHull::paper();
+        Request {
+            pressure: PressureHullSpec::default_choices(&hull),
+            hull,
+            surfaces,
+            pressure_from_file: false,
+            depth_m: 100.0,
+            reference_speed_m_s: 0.3,
+        }
+    }
+
+    fn surface(name: &str, orientation: Orientation) -> LiftingSurface {
+        LiftingSurface {
+            name: name.into(),
+            root_chord_m: 0.1,
+            tip_chord_m: 0.05,
+            span_m: 0.2,
+            leading_edge_sweep_rad: 0.3,
+            root_leading_edge_m: 0.4,
+            orientation,
+            thickness_ratio: 0.12,
+        }
+    }
+
+    #[test]
+    fn each_view_names_only_the_surfaces_it_shows() {
+        let req = request(vec![
+            surface("wings", Orientation::Horizontal),
+            surface("fin", Orientation::Vertical),
+        ]);
+        let side = view_title(&req, true);
+        let plan = view_title(&req, false);
+        assert!(side.ends_with("with fin: side view"), "{side}");
+        assert!(plan.ends_with("with wings: plan view"), "{plan}");
+        let bare = view_title(
+            &request(vec![surface("wings", Orientation::Horizontal)]),
+            true,
+        );
+        assert!(!bare.contains("with"), "{bare}");
+    }
+
+    #[test]
+    fn the_outline_is_in_mm_on_both_axes() {
+        let req = request(Vec::new());
+        let (x, z) = outline(&req, true);
+        let props = sepiida_hull::BodyProperties::of(&req.hull.body());
+        let x_max = x.iter().copied().fold(f64::NAN, f64::max);
+        let z_max = z.iter().copied().fold(f64::NAN, f64::max);
+        let (length_mm, radius_mm) = (1e3 * props.length_m, 0.5e3 * props.max_diameter_m);
+        assert!(
+            (x_max - length_mm).abs() < 1.0,
+            "{x_max} mm, length {length_mm} mm"
+        );
+        assert!(
+            (z_max - radius_mm).abs() < 1.0,
+            "{z_max} mm, radius {radius_mm} mm"
+        );
+    }
 }

@@ -8,7 +8,7 @@ use anyhow::Context;
 use sepiida_hull::vehicle_edit::{self, Update};
 use sepiida_model::Vehicle;
 
-use super::report::HullResult;
+use super::report::HullAnalysis;
 use crate::failure::{Classify, Failure};
 
 /// Zero for round-off: K_L0, K_M0 and K_q of a bare hull are zero by symmetry and come out
@@ -18,7 +18,7 @@ fn snap(v: f64) -> f64 {
 }
 
 /// The values `sepiida hull --write` puts in the vehicle file.
-pub fn updates(r: &HullResult, hydrodynamics: bool) -> Vec<Update> {
+pub fn updates(r: &HullAnalysis, hydrodynamics: bool) -> Vec<Update> {
     let a = &r.added.total;
     let on = if r.added.surfaces.is_empty() {
         "the [hull] Myring profile".to_string()

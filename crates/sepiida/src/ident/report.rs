@@ -321,11 +321,23 @@ fn truncate(s: &str, n: usize) -> String {
     s.chars().take(n).collect()
 }
 
-/// Prints the report and writes the files.
+/// The summary, written last by every run.
+pub const SUMMARY: &str = "summary.txt";
+
+/// Every file `ident glider` writes in its output folder.
+pub const OUTPUT_FILES: [&str; 8] = [
+    "series.csv",
+    "w.png",
+    "w.svg",
+    "residual_depth.png",
+    "residual_depth.svg",
+    "parameters.csv",
+    "fit.csv",
+    SUMMARY,
+];
+
+/// Prints the report and writes the files into `out`, a folder made ready for them.
 pub fn write(r: &Run, out: &Path) -> Result<(), Failure> {
-    fs::create_dir_all(out)
-        .with_context(|| format!("cannot create the output folder {}", out.display()))
-        .run_failed()?;
     let mut report = text(r);
     let mut files = Vec::new();
 
@@ -437,6 +449,7 @@ pub fn write(r: &Run, out: &Path) -> Result<(), Failure> {
                 ),
                 Panel::new("depth (m)", vec![Line::solid("depth", "depth")]).y_increasing_down(),
             ],
+            markers: Vec::new(),
         };
         for ext in ["png", "svg"] {
             let p = out.join(format!("w.{ext}"));
@@ -478,6 +491,7 @@ pub fn write(r: &Run, out: &Path) -> Result<(), Failure> {
             ),
             x_label: "depth (m)".into(),
             panels,
+            markers: Vec::new(),
         };
         for ext in ["png", "svg"] {
             let p = out.join(format!("residual_depth.{ext}"));
@@ -499,7 +513,7 @@ pub fn write(r: &Run, out: &Path) -> Result<(), Failure> {
         .with_context(|| format!("cannot write {}", fit_path.display()))
         .run_failed()?;
     files.push(fit_path);
-    let summary = out.join("summary.txt");
+    let summary = out.join(SUMMARY);
     files.push(summary.clone());
     report.push_str("\nfiles written:\n");
     for f in &files {

@@ -26,7 +26,7 @@ use sepiida_model::{PAPER_VEHICLE_TOML, Vehicle};
 use sepiida_report::{Figure, Line, Panel, TimeTable, csv_identifier, render_png, render_svg};
 
 use crate::failure::{Classify, Failure};
-use crate::output::write_csv;
+use crate::output::{run_out_dir, write_csv};
 
 /// The tool's name in the comments it writes into a vehicle file.
 const TOOL: &str = "sepiida ident vehicle";
@@ -69,13 +69,20 @@ pub struct VehicleArgs {
     /// kept), as `sepiida hull --write` does.
     #[arg(long, requires = "vehicle")]
     write: bool,
-    /// Output folder, created if missing [default: out/ident-vehicle].
+    /// Output folder, created if missing; one holding files of an earlier `ident vehicle` is
+    /// reused, one holding anything else refused [default: out/ident-vehicle, or
+    /// out/ident-vehicle-2, -3, … when that holds a run: a fresh folder per run].
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
     /// Write no figures.
     #[arg(long)]
     no_plots: bool,
 }
+
+/// The fitted vehicle file, in the output folder.
+const FITTED_VEHICLE: &str = "vehicle.toml";
+/// The summary, written last by every run.
+const SUMMARY: &str = "summary.txt";
 
 /// Run `sepiida ident vehicle`.
 pub fn run(a: VehicleArgs) -> Result<ExitCode, Failure> {
@@ -132,13 +139,23 @@ pub fn run(a: VehicleArgs) -> Result<ExitCode, Failure> {
     let wall = started.elapsed();
     report(&mut text, &result, wall.as_secs_f64());
 
-    let out = a
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("out/ident-vehicle"));
-    fs::create_dir_all(&out)
-        .with_context(|| format!("cannot create the output folder {}", out.display()))
-        .run_failed()?;
+    let stems: Vec<String> = result
+        .series
+        .iter()
+        .enumerate()
+        .map(|(k, s)| format!("fit-{}-{}", k + 1, csv_identifier(&s.label)))
+        .collect();
+    let mut ours = vec![FITTED_VEHICLE.to_string(), SUMMARY.to_string()];
+    for stem in &stems {
+        ours.extend(["csv", "png", "svg"].map(|ext| format!("{stem}.{ext}")));
+    }
+    let ours: Vec<&str> = ours.iter().map(String::as_str).collect();
+    let out = run_out_dir(
+        a.out.as_deref(),
+        Path::new("out/ident-vehicle"),
+        SUMMARY,
+        &ours,
+    )?;
     let mut files = Vec::new();
     let sources = a
         .files
@@ -147,7 +164,7 @@ pub fn run(a: VehicleArgs) -> Result<ExitCode, Failure> {
         .collect::<Vec<_>>()
         .join(", ");
     let updates = updates(&result, &base, &sources);
-    let fitted_path = out.join("vehicle.toml");
+    let fitted_path = out.join(FITTED_VEHICLE);
     write_vehicle(&vehicle_text, &updates, &fitted_path)?;
     files.push(fitted_path);
     if a.write
@@ -170,8 +187,7 @@ pub fn run(a: VehicleArgs) -> Result<ExitCode, Failure> {
         );
     }
 
-    for (k, s) in result.series.iter().enumerate() {
-        let stem = format!("fit-{}-{}", k + 1, csv_identifier(&s.label));
+    for (s, stem) in result.series.iter().zip(&stems) {
         let table = series_table(s).run_failed()?;
         let csv = out.join(format!("{stem}.csv"));
         write_csv(&table, &csv).run_failed()?;
@@ -191,7 +207,7 @@ pub fn run(a: VehicleArgs) -> Result<ExitCode, Failure> {
             }
         }
     }
-    let summary = out.join("summary.txt");
+    let summary = out.join(SUMMARY);
     files.push(summary.clone());
     let _ = writeln!(text, "\nfiles:");
     for f in &files {
@@ -480,5 +496,6 @@ fn figure(s: &sepiida_ident::vehicle::ExperimentSeries) -> Figure {
         title: format!("sepiida ident vehicle: {}", s.label),
         x_label: "time (s)".to_string(),
         panels,
+        markers: Vec::new(),
     }
 }

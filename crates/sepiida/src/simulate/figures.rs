@@ -66,6 +66,7 @@ pub fn pitch(table: &TimeTable, title: &str) -> Figure {
                 ],
             ),
         ],
+        markers: Vec::new(),
     }
 }
 
@@ -96,5 +97,6 @@ pub fn depth_speed(table: &TimeTable, title: &str, min_speed: f64) -> Figure {
         title: title.to_owned(),
         x_label: TIME_AXIS.into(),
         panels,
+        markers: Vec::new(),
     }
 }

@@ -2,15 +2,15 @@
 //! over the movable mass) and depth (truth and estimate, increasing downward, over the
 //! bladder).
 
-use sepiida_fsw::ModeKind;
-use sepiida_report::{Figure, Line, Panel, ReportError, TimeTable};
+use sepiida_fsw::{AbortReason, ModeKind};
+use sepiida_report::{Figure, Line, Marker, Panel, ReportError, TimeTable};
 
-use super::analysis::Row;
+use sepiida_sim::sitl_analysis::Row;
 
 const CM_PER_M: f64 = 100.0;
 const CM3_PER_M3: f64 = 1e6;
 
-/// The `mode` column's codes, as listed in `sepiida sitl --help`.
+/// The `mode` column's codes, as listed in `sepiida sitl --help` and in the summary.
 pub fn mode_code(mode: ModeKind) -> f64 {
     match mode {
         ModeKind::Idle => 0.0,
@@ -19,6 +19,30 @@ pub fn mode_code(mode: ModeKind) -> f64 {
         ModeKind::Abort => 3.0,
         ModeKind::Surfaced => 4.0,
     }
+}
+
+/// The `mode` codes with their names, for the summary: `0 IDLE, 1 MISSION, …`.
+pub fn mode_legend() -> String {
+    ModeKind::ALL
+        .iter()
+        .map(|&m| format!("{} {m}", mode_code(m)))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// A marker at every change of mode after the start (the abort with its reason's code), so
+/// that the figures show when the mission ended, aborted or surfaced.
+pub fn mode_markers(rows: &[Row], abort: Option<&AbortReason>) -> Vec<Marker> {
+    rows.windows(2)
+        .filter(|w| w[0].mode != w[1].mode)
+        .map(|w| {
+            let label = match (w[1].mode, abort) {
+                (ModeKind::Abort, Some(reason)) => format!("ABORT {}", reason.code()),
+                (mode, _) => mode.to_string(),
+            };
+            Marker::new(w[1].t_s, label)
+        })
+        .collect()
 }
 
 /// One column per quantity, one row per cycle; units a person reads (deg, cm, cm³).
@@ -62,7 +86,7 @@ const TIME_AXIS: &str = "time t (s)";
 /// Reference, estimate, truth, in that order: each drawn over the one before, the truth on
 /// top. The reference only when a pitch controller ran at some time (`has_reference`):
 /// an open-loop run (mass steps) would list a "reference" in the legend with no line.
-pub fn pitch(title: &str, has_reference: bool) -> Figure {
+pub fn pitch(title: &str, has_reference: bool, markers: Vec<Marker>) -> Figure {
     let mut pitch_lines = Vec::new();
     if has_reference {
         pitch_lines.push(Line::dashed("pitch_reference", "reference"));
@@ -82,11 +106,12 @@ pub fn pitch(title: &str, has_reference: bool) -> Figure {
                 ],
             ),
         ],
+        markers,
     }
 }
 
 /// Depth (surface at the top) over the bladder.
-pub fn depth(title: &str) -> Figure {
+pub fn depth(title: &str, markers: Vec<Marker>) -> Figure {
     Figure {
         title: title.to_owned(),
         x_label: TIME_AXIS.into(),
@@ -109,6 +134,7 @@ pub fn depth(title: &str) -> Figure {
                 ],
             ),
         ],
+        markers,
     }
 }
 
@@ -123,9 +149,58 @@ mod tests {
     #[test]
     fn the_reference_is_drawn_only_when_there_is_one() {
         assert_eq!(
-            labels(&pitch("t", true)),
+            labels(&pitch("t", true, Vec::new())),
             ["reference", "estimated", "true"]
         );
-        assert_eq!(labels(&pitch("t", false)), ["estimated", "true"]);
+        assert_eq!(
+            labels(&pitch("t", false, Vec::new())),
+            ["estimated", "true"]
+        );
+    }
+
+    fn row(t_s: f64, mode: ModeKind) -> Row {
+        Row {
+            t_s,
+            mode,
+            step: None,
+            pitch_true_rad: 0.0,
+            pitch_est_rad: 0.0,
+            reference_rad: None,
+            depth_true_m: 0.0,
+            depth_est_m: 0.0,
+            mass_command_m: 0.0,
+            mass_position_m: 0.0,
+            bladder_command_m3: 0.0,
+            bladder_m3: 0.0,
+        }
+    }
+
+    #[test]
+    fn each_change_of_mode_after_the_start_is_marked_the_abort_with_its_reason() {
+        use ModeKind::{Abort, Mission, Surfaced};
+        let rows = [
+            row(0.0, Mission),
+            row(0.1, Mission),
+            row(60.1, Abort),
+            row(60.2, Abort),
+            row(95.0, Surfaced),
+        ];
+        let markers = mode_markers(&rows, Some(&AbortReason::Leak));
+        assert_eq!(
+            markers,
+            [
+                Marker::new(60.1, "ABORT LEAK"),
+                Marker::new(95.0, "SURFACED")
+            ]
+        );
+        assert!(mode_markers(&rows[..2], None).is_empty());
+    }
+
+    #[test]
+    fn the_mode_legend_names_every_code() {
+        assert_eq!(
+            mode_legend(),
+            "0 IDLE, 1 MISSION, 2 COMPLETE, 3 ABORT, 4 SURFACED"
+        );
     }
 }

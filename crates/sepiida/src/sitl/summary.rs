@@ -7,7 +7,7 @@ use std::time::Duration;
 use sepiida_fsw::{AbortReason, Mission};
 use sepiida_sim::sitl::{Fault, FaultAt, SitlEnd};
 
-use super::analysis::{SETTLE_S, Tracking, Turn};
+use sepiida_sim::sitl_analysis::{Notice, SETTLE_S, Tracking, Turn};
 
 /// Width of the label column; the longest label plus two spaces.
 const LABEL_WIDTH: usize = 20;
@@ -37,7 +37,7 @@ pub struct Inputs<'a> {
     /// Host overruns, in a realtime run.
     pub host_overruns: Option<u64>,
     /// (time, what) of every warning, device fault and refused tare.
-    pub warnings: &'a [(f64, String)],
+    pub warnings: &'a [(f64, Notice)],
     pub final_depth_m: f64,
     pub final_pitch_deg: f64,
     pub tracking: &'a [Tracking],
@@ -170,6 +170,11 @@ pub fn text(i: &Inputs) -> String {
     line(
         "final pitch",
         &format!("{:.1} deg (true)", i.final_pitch_deg),
+    );
+    // The time series carries the mode as a number; its names are here.
+    line(
+        "mode column",
+        &format!("timeseries.csv codes {}", super::report::mode_legend()),
     );
     for tr in i.tracking {
         let settled = match tr.rms_settled_deg {

@@ -351,13 +351,36 @@ fn same_inputs_give_identical_time_series() {
 // simulate: the output folder
 
 #[test]
-fn simulate_reruns_into_its_own_folder() {
+fn simulate_reruns_into_a_fresh_folder_and_keeps_the_one_before() {
     let dir = Scratch::new("rerun");
     for _ in 0..2 {
         let o = sepiida(&["simulate", "fig18-mass-steps", "--no-plots"], dir.path());
         assert_status(&o, 0);
     }
-    assert!(dir.join("out/fig18-mass-steps/timeseries.csv").exists());
+    let first = dir.join("out/fig18-mass-steps");
+    let second = dir.join("out/fig18-mass-steps-2");
+    for run in [&first, &second] {
+        for f in ["timeseries.csv", "summary.txt"] {
+            assert!(run.join(f).is_file(), "{} lacks {f}", run.display());
+        }
+    }
+    assert!(!dir.join("out/fig18-mass-steps-3").exists());
+    // Named with --out, the same folder is rerun into.
+    for _ in 0..2 {
+        let o = sepiida(
+            &[
+                "simulate",
+                "fig18-mass-steps",
+                "--no-plots",
+                "--out",
+                "mine",
+            ],
+            dir.path(),
+        );
+        assert_status(&o, 0);
+    }
+    assert!(dir.join("mine/summary.txt").is_file());
+    assert!(!dir.join("mine-2").exists());
 }
 
 #[test]

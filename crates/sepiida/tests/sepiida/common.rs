@@ -12,7 +12,8 @@ pub const BIN: &str = env!("CARGO_BIN_EXE_sepiida");
 
 /// A fresh, empty folder under the system temp dir for one test. Its name carries the tag,
 /// the process id and a counter, so tests running in parallel never share one. Removed when
-/// the test passes, kept when it fails (to look at).
+/// dropped, whether the test passed or failed (a failed run must not leave the temp dir
+/// filling up); set `SEPIIDA_KEEP_SCRATCH=1` to keep them to look at.
 pub struct Scratch(PathBuf);
 
 impl Scratch {
@@ -59,11 +60,14 @@ impl AsRef<Path> for Scratch {
 
 impl Drop for Scratch {
     fn drop(&mut self) {
-        if !std::thread::panicking() {
+        if std::env::var_os(KEEP_SCRATCH).is_none() {
             let _ = fs::remove_dir_all(&self.0);
         }
     }
 }
+
+/// The variable that keeps the scratch folders after the tests.
+pub const KEEP_SCRATCH: &str = "SEPIIDA_KEEP_SCRATCH";
 
 /// Run the binary with `args` in `cwd` and wait for it.
 pub fn sepiida(args: &[&str], cwd: &Path) -> Output {
@@ -94,4 +98,22 @@ pub fn assert_status(o: &Output, code: i32) {
         stdout(o),
         stderr(o)
     );
+}
+
+#[test]
+fn a_scratch_folder_is_removed_even_when_its_test_panics() {
+    if std::env::var_os(KEEP_SCRATCH).is_some() {
+        return;
+    }
+    let (tx, rx) = std::sync::mpsc::channel();
+    let failed = std::thread::spawn(move || {
+        let dir = Scratch::new("guard");
+        dir.write("left.txt", "from a failed test");
+        tx.send(dir.path().to_path_buf()).unwrap();
+        panic!("a failing test");
+    })
+    .join();
+    assert!(failed.is_err());
+    let path = rx.recv().unwrap();
+    assert!(!path.exists(), "{} left behind", path.display());
 }

@@ -157,6 +157,8 @@ fn tune_a_gain_fly_a_mission_watch_it_abort_it_and_read_the_log_back() {
         .filter(|n| n.starts_with("flight-") && n.ends_with(".mcap"))
         .collect();
     assert_eq!(names.len(), 1, "{logs}");
+    // Counted as logs on the vehicle, not as a folder of this machine.
+    assert!(logs.ends_with("1 log on the vehicle\n"), "{logs}");
     let name = names[0];
     let out = dir.join("downloaded.mcap");
     let dl = ok(&fly.gcs(

@@ -8,12 +8,11 @@
 //! command.
 
 use std::io::{BufRead, BufReader, Read};
-use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
-use crate::common::BIN;
+use crate::common::{BIN, Scratch};
 
 const SCRIPT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/py/pymavlink_client.py");
 
@@ -52,10 +51,7 @@ fn pymavlink_lists_and_sets_parameters_and_sends_commands() {
         ),
     }
 
-    let dir: PathBuf =
-        std::env::temp_dir().join(format!("sepiida-gcs-pymavlink-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = Scratch::new("gcs-pymavlink");
     let mut child = Command::new(BIN)
         .args([
             "fly",
@@ -66,7 +62,7 @@ fn pymavlink_lists_and_sets_parameters_and_sends_commands() {
             "60",
         ])
         .arg("--data-dir")
-        .arg(&dir)
+        .arg(dir.path())
         .stdout(Stdio::piped())
         .stderr(Stdio::inherit())
         .spawn()
@@ -136,5 +132,4 @@ fn pymavlink_lists_and_sets_parameters_and_sends_commands() {
     ] {
         assert!(out.contains(step), "{step}:\n{out}");
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -503,3 +503,32 @@ fn bad_lifting_surface_and_pressure_hull_values_name_the_file_and_key() {
     );
     assert_status(&o, 0);
 }
+
+#[test]
+fn hull_reruns_into_a_fresh_folder_and_titles_each_view_by_what_it_shows() {
+    let dir = Scratch::new("hull-rerun");
+    for _ in 0..2 {
+        let o = sepiida(&["hull", PAPER_VEHICLE], dir.path());
+        assert_status(&o, 0);
+    }
+    let first = dir.path().join("out/hull");
+    let second = dir.path().join("out/hull-2");
+    for run in [&first, &second] {
+        assert!(run.join("report.txt").is_file(), "{}", run.display());
+    }
+    // The paper vehicle's wings lie in the x–y plane: the plan view shows them, the side
+    // view (edge-on) does not and must not say so; both axes in mm.
+    let side = fs::read_to_string(first.join("profile.svg")).unwrap();
+    let plan = fs::read_to_string(first.join("planform.svg")).unwrap();
+    assert!(
+        side.contains("side view") && !side.contains("with wings"),
+        "side title"
+    );
+    assert!(
+        plan.contains("with wings") && plan.contains("plan view"),
+        "plan title"
+    );
+    for svg in [&side, &plan] {
+        assert!(svg.contains("nose tip (mm)"), "x axis in mm");
+    }
+}

@@ -1,35 +1,53 @@
-//! What the summary judges a run by: the pitch tracking of each step that had a pitch
-//! reference, and the depths at which the yos actually turned.
+//! What a lockstep SITL run is judged by: the per-cycle rows its table, figures and summary
+//! use, the flight software's events the summary reports (the abort, the surfacing, the
+//! warnings), the pitch tracking of each step that had a pitch reference, and the depths at
+//! which the yos actually turned.
 //!
-//! Both are measured on the plant's true state, not on the flight software's estimates: the
-//! estimates are what is being tested.
+//! Tracking and turns are measured on the plant's true state, not on the flight software's
+//! estimates: the estimates are what is being tested.
 
+use std::fmt;
+
+use sepiida_fsw::abort::Warning;
 use sepiida_fsw::mission::TurnAt;
 use sepiida_fsw::mission::{Mission, Step};
-use sepiida_fsw::{CycleRecord, ModeKind};
-use sepiida_sim::sitl::Truth;
-
+use sepiida_fsw::{AbortReason, CycleRecord, Device, Event, ModeKind};
 use sepiida_model::idx;
+
+use crate::sitl::Truth;
 
 /// The part of a cycle the table, the figures and the summary use, kept for every cycle
 /// (a whole `CycleRecord` is several times larger, and it is in the flight log anyway).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Row {
+    /// Time (s).
     pub t_s: f64,
+    /// The flight software's mode.
     pub mode: ModeKind,
+    /// Active mission step (index, from 0).
     pub step: Option<usize>,
+    /// The plant's pitch θ (rad).
     pub pitch_true_rad: f64,
+    /// The flight software's pitch estimate (rad).
     pub pitch_est_rad: f64,
+    /// The pitch reference, when a pitch controller runs (rad).
     pub reference_rad: Option<f64>,
+    /// The plant's depth (m).
     pub depth_true_m: f64,
+    /// The flight software's depth estimate (m).
     pub depth_est_m: f64,
+    /// Commanded movable-mass position (m).
     pub mass_command_m: f64,
+    /// The plant's movable-mass position r_m (m).
     pub mass_position_m: f64,
+    /// Commanded bladder volume (m³).
     pub bladder_command_m3: f64,
+    /// The plant's bladder volume (m³).
     pub bladder_m3: f64,
 }
 
 impl Row {
+    /// The row of one cycle: its record and the plant's state after it.
     pub fn new(r: &CycleRecord, t: &Truth) -> Self {
         Row {
             t_s: r.t_s,
@@ -48,6 +66,72 @@ impl Row {
     }
 }
 
+/// A warning of the flight software that the summary lists.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Notice {
+    /// The depth went past DEP_WARN (m).
+    Depth {
+        /// Depth at the time (m).
+        depth_m: f64,
+    },
+    /// A device read or command failed.
+    DeviceFault(Device),
+    /// A tare was asked for away from the surface and not done.
+    TareRefused {
+        /// Depth at the time (m).
+        depth_m: f64,
+    },
+}
+
+impl fmt::Display for Notice {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Notice::Depth { depth_m } => write!(f, "depth {depth_m:.2} m, past DEP_WARN"),
+            Notice::DeviceFault(d) => write!(f, "{d} read or command failed"),
+            Notice::TareRefused { depth_m } => {
+                write!(f, "tare refused at {depth_m:.2} m (not at the surface)")
+            }
+        }
+    }
+}
+
+/// The events of a run that its summary reports, gathered cycle by cycle.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct RunEvents {
+    /// The first abort: when (s) and why.
+    pub abort: Option<(f64, AbortReason)>,
+    /// The last time the flight software concluded it was at the surface (s), and whether
+    /// it presumed so without a valid depth (RECOV_ASC_MIN).
+    pub surfaced: Option<(f64, bool)>,
+    /// (time in s, what) of every warning, device fault and refused tare, in order.
+    pub warnings: Vec<(f64, Notice)>,
+    /// The flight software's count of missed deadlines after the last cycle seen.
+    pub missed_deadlines: u64,
+}
+
+impl RunEvents {
+    /// Take in one cycle's record.
+    pub fn observe(&mut self, r: &CycleRecord) {
+        for e in &r.events {
+            match e {
+                Event::Abort(reason) if self.abort.is_none() => {
+                    self.abort = Some((r.t_s, reason.clone()))
+                }
+                Event::Surfaced => self.surfaced = Some((r.t_s, !r.depth.validity.is_valid())),
+                Event::Warning(Warning::Depth { depth_m }) => self
+                    .warnings
+                    .push((r.t_s, Notice::Depth { depth_m: *depth_m })),
+                Event::DeviceFault(d) => self.warnings.push((r.t_s, Notice::DeviceFault(*d))),
+                Event::TareRefused { depth_m } => self
+                    .warnings
+                    .push((r.t_s, Notice::TareRefused { depth_m: *depth_m })),
+                _ => {}
+            }
+        }
+        self.missed_deadlines = r.missed_deadlines;
+    }
+}
+
 /// The time after a step's start that the settled RMS leaves out: one period of the
 /// paper's Fig. 22 sine, the transient the paper's own figure shows.
 pub const SETTLE_S: f64 = 60.0;
@@ -55,7 +139,9 @@ pub const SETTLE_S: f64 = 60.0;
 /// Pitch tracking over one step.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Tracking {
+    /// The step's index.
     pub step: usize,
+    /// The step's kind, as in the mission file.
     pub kind: &'static str,
     /// How long the step had a reference (s).
     pub duration_s: f64,
@@ -212,6 +298,37 @@ mod tests {
             kind = "surface"
         "#;
         Mission::from_toml_str(text, &v, Registry::default().values()).unwrap()
+    }
+
+    #[test]
+    fn the_events_of_a_leak_are_its_abort_then_the_surfacing() {
+        use crate::sitl::{Fault, FaultAt, Sitl, SitlConfig};
+        let v = Vehicle::from_toml_str(PAPER_VEHICLE_TOML).unwrap();
+        let mut cfg = SitlConfig::new(v, yo_mission(), Registry::default());
+        cfg.faults = vec![FaultAt {
+            fault: Fault::Leak,
+            at_s: 20.0,
+        }];
+        let mut events = RunEvents::default();
+        Sitl::new(cfg).run(|r, _| events.observe(r)).unwrap();
+        let (t_abort, reason) = events.abort.clone().expect("the leak aborts");
+        assert_eq!(reason, AbortReason::Leak);
+        assert!((20.0..21.0).contains(&t_abort), "{t_abort}");
+        let (t_surfaced, presumed) = events.surfaced.expect("the recovery surfaces");
+        assert!(t_surfaced > t_abort && !presumed, "{events:?}");
+        assert_eq!(events.missed_deadlines, 0);
+    }
+
+    #[test]
+    fn notices_read_as_the_summary_lists_them() {
+        assert_eq!(
+            Notice::Depth { depth_m: 9.126 }.to_string(),
+            "depth 9.13 m, past DEP_WARN"
+        );
+        assert_eq!(
+            Notice::TareRefused { depth_m: 2.0 }.to_string(),
+            "tare refused at 2.00 m (not at the surface)"
+        );
     }
 
     #[test]
