@@ -1,3 +1,5 @@
+// Over 800 lines on purpose: one job, reading a device file into `DeviceConfig` (the keys as
+// written and their checks, a block per device); 130 of the lines are its tests.
 //! The device file (`hardware/*.toml`): which bus, address, pin and calibration each device
 //! uses, validated into a [`DeviceConfig`].
 //!

@@ -1,3 +1,4 @@
+// Over 800 lines on purpose: one driver, one job, walked by its module doc; a third is tests.
 //! MS5837 pressure sensor (TE Connectivity; Blue Robotics Bar30 = 30BA, Bar02 = 02BA).
 //!
 //! Our own driver: the published `ms5837` crate reads the ADC without waiting for the
