@@ -6,7 +6,7 @@
 use std::time::{Duration, Instant};
 
 use sepiida_fsw::Mode;
-use sepiida_fsw::mission::{Mission, MissionError};
+use sepiida_fsw::mission::{Mission, MissionError, StepKind};
 use sepiida_fsw::params::Registry;
 use sepiida_model::{Vehicle, idx};
 use sepiida_sim::sitl::{Sitl, SitlConfig};
@@ -40,7 +40,7 @@ pub struct Problem {
 #[derive(Debug, Clone, Serialize)]
 pub struct StepSummary {
     /// Kind (`dive`, `pitch_sine`, …).
-    pub kind: &'static str,
+    pub kind: StepKind,
 }
 
 /// A mission that passed the check.

@@ -1,7 +1,7 @@
 //! The mission engine: the step sequencer the flight software runs, turning the active step
 //! into setpoints and log events.
 
-use super::{Mission, Step};
+use super::{Mission, Step, StepKind};
 use crate::control::{ControllerKind, PitchReference};
 use crate::estimate::DepthEstimate;
 use crate::params::Params;
@@ -74,7 +74,7 @@ pub enum MissionEvent {
         /// Position in the mission (index, from 0).
         index: usize,
         /// Its kind.
-        kind: &'static str,
+        kind: StepKind,
     },
     /// A yo turned at a depth (the inflection).
     Turn {

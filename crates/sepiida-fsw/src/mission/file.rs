@@ -1,7 +1,7 @@
 //! The mission file: its schema as written, parsing, and validation against the vehicle and
 //! the parameters into a [`Mission`].
 
-use super::{GlidePlan, Mission, Step};
+use super::{GlidePlan, Mission, Step, StepKind};
 use crate::control::ControllerKind;
 use crate::params::Params;
 use sepiida_model::validate::{Invalid, positive, within as in_range};
@@ -325,7 +325,7 @@ fn validate_step(i: usize, s: &StepFile, v: &Vehicle, p: &Params) -> Result<Step
             let counts = MovableMassSpec::pwm_staircase(*from_pwm, *to_pwm, *step_pwm, *and_back);
 
             Step::MassProgram {
-                kind: "pwm_staircase",
+                kind: StepKind::PwmStaircase,
                 positions_m: counts
                     .iter()
                     .map(|c| v.movable.position_for_pwm(*c).0)
@@ -358,7 +358,7 @@ fn validate_step(i: usize, s: &StepFile, v: &Vehicle, p: &Params) -> Result<Step
                 })
                 .collect::<Result<Vec<_>, _>>()?;
             Step::MassProgram {
-                kind: "mass_steps",
+                kind: StepKind::MassSteps,
                 positions_m: positions,
                 dwell_s: dwell(*dwell_s)?,
                 bladder_m3: bladder(*ballast_cm3)?,
@@ -384,7 +384,7 @@ fn validate_step(i: usize, s: &StepFile, v: &Vehicle, p: &Params) -> Result<Step
                 .collect::<Result<Vec<_>, _>>()?;
             let n = cycles(*n)?;
             Step::MassProgram {
-                kind: "pwm_cycle",
+                kind: StepKind::PwmCycle,
                 positions_m: (0..n).flat_map(|_| one.iter().copied()).collect(),
                 dwell_s: dwell(*dwell_s)?,
                 bladder_m3: bladder(*ballast_cm3)?,

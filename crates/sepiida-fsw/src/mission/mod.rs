@@ -18,6 +18,71 @@ pub use file::MissionError;
 use crate::control::ControllerKind;
 use sepiida_model::SteadyGlide;
 
+/// What kind a step is: the `kind` the mission file names it by. Written as that name
+/// (`hold_pitch`, …) in logs, in STATUSTEXT and in the ground station's JSON, through serde
+/// or [`StepKind::file_name`], which a test keeps the same.
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, schemars::JsonSchema,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum StepKind {
+    /// Open-loop PWM staircase (the paper's §5 characterisation).
+    PwmStaircase,
+    /// Open-loop stroke positions.
+    MassSteps,
+    /// Open-loop PWM cycle.
+    PwmCycle,
+    /// Hold a pitch with a controller.
+    HoldPitch,
+    /// Track a pitch sine.
+    PitchSine,
+    /// Glide down to a depth.
+    Dive,
+    /// Yo between two depths.
+    Yo,
+    /// Up to the surface.
+    Surface,
+    /// Hold the actuators where they are.
+    Wait,
+}
+
+impl StepKind {
+    /// Every kind, in the order of the file's schema.
+    pub const ALL: [StepKind; 9] = [
+        StepKind::PwmStaircase,
+        StepKind::MassSteps,
+        StepKind::PwmCycle,
+        StepKind::HoldPitch,
+        StepKind::PitchSine,
+        StepKind::Dive,
+        StepKind::Yo,
+        StepKind::Surface,
+        StepKind::Wait,
+    ];
+
+    /// Its name in the mission file (`kind = "hold_pitch"`).
+    pub fn file_name(self) -> &'static str {
+        match self {
+            StepKind::PwmStaircase => "pwm_staircase",
+            StepKind::MassSteps => "mass_steps",
+            StepKind::PwmCycle => "pwm_cycle",
+            StepKind::HoldPitch => "hold_pitch",
+            StepKind::PitchSine => "pitch_sine",
+            StepKind::Dive => "dive",
+            StepKind::Yo => "yo",
+            StepKind::Surface => "surface",
+            StepKind::Wait => "wait",
+        }
+    }
+}
+
+/// For operators: the file's name, so that what they read is what they write.
+impl std::fmt::Display for StepKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(self.file_name())
+    }
+}
+
 /// The two trims of a yo or dive: descending at −ξ and climbing at +ξ.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GlidePlan {
@@ -33,8 +98,8 @@ pub enum Step {
     /// Open-loop stroke positions, each held `dwell_s` (the paper's characterisation routines,
     /// §5: PWM staircase, mass steps, PWM cycle).
     MassProgram {
-        /// What the file called it (`pwm_staircase`, `mass_steps`, `pwm_cycle`).
-        kind: &'static str,
+        /// What the file called it (`PwmStaircase`, `MassSteps` or `PwmCycle`).
+        kind: StepKind,
         /// Stroke positions r_m (m).
         positions_m: Vec<f64>,
         /// Hold time of each (s).
@@ -101,15 +166,15 @@ pub enum Step {
 
 impl Step {
     /// The step's kind as in the mission file.
-    pub fn kind(&self) -> &'static str {
+    pub fn kind(&self) -> StepKind {
         match self {
-            Step::MassProgram { kind, .. } => kind,
-            Step::HoldPitch { .. } => "hold_pitch",
-            Step::PitchSine { .. } => "pitch_sine",
-            Step::Dive { .. } => "dive",
-            Step::Yo { .. } => "yo",
-            Step::Surface => "surface",
-            Step::Wait { .. } => "wait",
+            Step::MassProgram { kind, .. } => *kind,
+            Step::HoldPitch { .. } => StepKind::HoldPitch,
+            Step::PitchSine { .. } => StepKind::PitchSine,
+            Step::Dive { .. } => StepKind::Dive,
+            Step::Yo { .. } => StepKind::Yo,
+            Step::Surface => StepKind::Surface,
+            Step::Wait { .. } => StepKind::Wait,
         }
     }
 }

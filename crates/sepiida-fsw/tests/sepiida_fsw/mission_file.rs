@@ -2,6 +2,7 @@
 //! message naming the key, the value and what is allowed.
 
 use sepiida_fsw::Mission;
+use sepiida_fsw::mission::StepKind;
 use sepiida_fsw::params::Registry;
 use sepiida_model::{PAPER_VEHICLE_TOML, Vehicle};
 
@@ -84,7 +85,7 @@ fn with(from: &str, to: &str) -> String {
 #[test]
 fn every_step_kind_validates() {
     let m = check(BASE).unwrap();
-    let kinds: Vec<&str> = m.steps.iter().map(|s| s.kind()).collect();
+    let kinds: Vec<&str> = m.steps.iter().map(|s| s.kind().file_name()).collect();
     assert_eq!(
         kinds,
         [
@@ -99,6 +100,27 @@ fn every_step_kind_validates() {
             "surface"
         ]
     );
+}
+
+/// Logs (serde), STATUSTEXT and the operator's text (Display) write a step's kind as the
+/// file does; `StepKind::ALL` holds every kind a file can name.
+#[test]
+fn step_kinds_are_written_as_the_file_names_them() {
+    for kind in StepKind::ALL {
+        let name = kind.file_name();
+        assert_eq!(serde_json::to_string(&kind).unwrap(), format!("\"{name}\""));
+        assert_eq!(kind.to_string(), name);
+        assert_eq!(
+            serde_json::from_str::<StepKind>(&format!("\"{name}\"")).unwrap(),
+            kind
+        );
+    }
+    let m = check(BASE).unwrap();
+    let mut in_file: Vec<StepKind> = m.steps.iter().map(|s| s.kind()).collect();
+    let mut all = StepKind::ALL.to_vec();
+    in_file.sort_by_key(|k| k.file_name());
+    all.sort_by_key(|k| k.file_name());
+    assert_eq!(in_file, all);
 }
 
 #[test]

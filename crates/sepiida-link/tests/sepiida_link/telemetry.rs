@@ -6,7 +6,7 @@ use super::common;
 use common::record;
 use sepiida_fsw::Event;
 use sepiida_fsw::abort::AbortReason;
-use sepiida_fsw::mission::MissionEvent;
+use sepiida_fsw::mission::{MissionEvent, StepKind};
 use sepiida_link::mavlink::dialects::common::*;
 use sepiida_link::mavlink::{MavlinkReader, MavlinkVersion};
 use sepiida_link::{
@@ -166,7 +166,7 @@ fn aborts_and_mission_events_become_statustext() {
     let events = vec![
         Event::Mission(MissionEvent::StepStarted {
             index: 1,
-            kind: "dive",
+            kind: StepKind::Dive,
         }),
         Event::Abort(AbortReason::Overdepth { depth_m: 61.0 }),
     ];

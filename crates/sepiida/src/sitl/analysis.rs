@@ -5,7 +5,7 @@
 //! estimates are what is being tested.
 
 use sepiida_fsw::mission::TurnAt;
-use sepiida_fsw::mission::{Mission, Step};
+use sepiida_fsw::mission::{Mission, Step, StepKind};
 use sepiida_fsw::{CycleRecord, ModeKind};
 use sepiida_sim::sitl::Truth;
 
@@ -56,7 +56,7 @@ pub const SETTLE_S: f64 = 60.0;
 #[derive(Debug, Clone, PartialEq)]
 pub struct Tracking {
     pub step: usize,
-    pub kind: &'static str,
+    pub kind: StepKind,
     /// How long the step had a reference (s).
     pub duration_s: f64,
     /// RMS of (reference − true pitch) over the whole step (deg).
@@ -247,6 +247,6 @@ mod tests {
         assert_eq!(tr.len(), 1);
         assert!((tr[0].rms_deg - 0.5f64.sqrt()).abs() < 1e-9, "{tr:?}");
         assert_eq!(tr[0].rms_settled_deg, Some(0.0));
-        assert_eq!(tr[0].kind, "yo");
+        assert_eq!(tr[0].kind, StepKind::Yo);
     }
 }
