@@ -21,10 +21,39 @@ pub struct DownloadState {
     pub got: u64,
     /// Size the vehicle announced.
     pub size: Option<u64>,
-    /// `running`, `done`, or `failed: …`.
-    pub state: String,
+    /// Running, done or failed.
+    pub state: DownloadStatus,
     /// Where the download started (resumed from), bytes.
     pub resumed_at: u64,
+}
+
+/// Where a download stands. The page reads it as text (`app.js`: `=== "running"`,
+/// `=== "done"`, `startsWith("failed")`), so it is written `running`, `done` or
+/// `failed: <why>`, the Display text.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum DownloadStatus {
+    /// Under way.
+    Running,
+    /// The whole log is on the shore.
+    Done,
+    /// Stopped, and why.
+    Failed(String),
+}
+
+impl std::fmt::Display for DownloadStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            DownloadStatus::Running => f.write_str("running"),
+            DownloadStatus::Done => f.write_str("done"),
+            DownloadStatus::Failed(why) => write!(f, "failed: {why}"),
+        }
+    }
+}
+
+impl Serialize for DownloadStatus {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(self)
+    }
 }
 
 /// `GET /api/logs`: the vehicle's logs, with what the shore holds of each.
@@ -83,7 +112,10 @@ pub async fn download_log(
     }
     {
         let mut m = app.memory();
-        if m.downloads.get(&name).is_some_and(|d| d.state == "running") {
+        if m.downloads
+            .get(&name)
+            .is_some_and(|d| d.state == DownloadStatus::Running)
+        {
             return fail(
                 StatusCode::CONFLICT,
                 format!("{name} is already downloading"),
@@ -91,7 +123,7 @@ pub async fn download_log(
         }
         if m.downloads
             .values()
-            .filter(|d| d.state == "running")
+            .filter(|d| d.state == DownloadStatus::Running)
             .count()
             >= 2
         {
@@ -105,7 +137,7 @@ pub async fn download_log(
             DownloadState {
                 got: 0,
                 size: None,
-                state: "running".into(),
+                state: DownloadStatus::Running,
                 resumed_at: 0,
             },
         );
@@ -134,9 +166,9 @@ async fn run_download(app: Arc<App>, name: String) {
     progress(&app, &name, |d| match result {
         Ok(n) => {
             d.got = n;
-            d.state = "done".into();
+            d.state = DownloadStatus::Done;
         }
-        Err(e) => d.state = format!("failed: {e}"),
+        Err(e) => d.state = DownloadStatus::Failed(e),
     });
 }
 
@@ -263,5 +295,41 @@ pub async fn log_plot(State(app): State<Arc<App>>, Path(name): Path<String>) -> 
         Ok(Ok(p)) => ok(json!({"ok": true, "plot": p})),
         Ok(Err(e)) => fail(StatusCode::UNPROCESSABLE_ENTITY, e.to_string()),
         Err(e) => fail(StatusCode::INTERNAL_SERVER_ERROR, e.to_string()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The JSON carries each status as the text the page compares it with.
+    #[test]
+    fn a_download_status_is_written_as_the_page_reads_it() {
+        let page = include_str!("../../assets/app.js");
+        for (status, json, page_test) in [
+            (
+                DownloadStatus::Running,
+                "running",
+                r#"d.state === "running""#,
+            ),
+            (DownloadStatus::Done, "done", r#"d.state === "done""#),
+            (
+                DownloadStatus::Failed("no answer".into()),
+                "failed: no answer",
+                r#"d.state.startsWith("failed")"#,
+            ),
+        ] {
+            let d = DownloadState {
+                got: 1,
+                size: Some(2),
+                state: status,
+                resumed_at: 0,
+            };
+            assert_eq!(serde_json::to_value(&d).unwrap()["state"], json);
+            assert!(
+                page.contains(page_test),
+                "app.js no longer tests {page_test}"
+            );
+        }
     }
 }

@@ -17,7 +17,9 @@ mod ws;
 pub use assets::{app_js, index, style_css, uplot_css, uplot_js, uplot_license};
 pub use commands::{Action, CommandRequest, command};
 pub use gate::guard;
-pub use logs::{DownloadState, LogName, download_log, list_logs, log_file, log_plot};
+pub use logs::{
+    DownloadState, DownloadStatus, LogName, download_log, list_logs, log_file, log_plot,
+};
 pub use mission::{
     MissionText, VehicleMission, check, last_mission, predict, read_vehicle_mission, upload,
     vehicle_mission, watch_mission,
