@@ -2,12 +2,15 @@
 //! replies, cycle records into telemetry, and runs the bounded streams (parameter lists,
 //! log and file downloads) at a bounded rate.
 //!
-//! The seams: `telemetry` (streams and event texts), `commands` (COMMAND_LONG/INT,
-//! SET_MODE), `params` (the parameter protocol), `files` (MAVLink FTP and mission
-//! upload), `logs` (the LOG_* protocol), `missions` (the mission-item protocol, answered
+//! The seams: `config` (rates, budget and set-up), `budget` (the receive path's frame
+//! budget and its lanes), `telemetry` (streams and event texts), `commands`
+//! (COMMAND_LONG/INT, SET_MODE), `params` (the parameter protocol), `files` (MAVLink FTP
+//! and mission upload), `logs` (the LOG_* protocol), `missions` (the mission-item protocol, answered
 //! and pointed at FTP), `streams` (the jobs that send more than one reply).
 
+mod budget;
 mod commands;
+mod config;
 mod files;
 mod logs;
 mod missions;
@@ -16,6 +19,7 @@ mod streams;
 mod telemetry;
 
 pub use commands::autopilot_version;
+pub use config::{LinkBudget, TelemetryRates, VehicleConfig};
 pub use files::mission_from_upload;
 pub use logs::{LOG_DATA_LEN, LogFile, log_files};
 
@@ -24,121 +28,16 @@ use crate::ftp::{FtpServer, VehicleFiles};
 use crate::mapping::{self, GliderMode, statustext};
 use crate::signing::{
     EPOCH_2015_UNIX_S, FUTURE_LIMIT_S, PERSIST_STEP_S, SYNC_AGREEMENT_S, SignatureClock,
-    SigningSetup, TICKS_PER_S, VerifyError,
+    TICKS_PER_S, VerifyError,
 };
+use budget::Lanes;
+pub(crate) use budget::TokenBucket;
 use mavlink::Message;
 use mavlink::dialects::common::*;
 use sepiida_fsw::params::Registry;
 use sepiida_fsw::{CycleRecord, FlightSoftware};
 use streams::{Job, Streams};
 use telemetry::TelemetryState;
-
-/// Telemetry rates (Hz); 0 turns a stream off. SET_MESSAGE_INTERVAL changes them live.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TelemetryRates {
-    /// HEARTBEAT (1 Hz: what every GCS expects). It cannot be turned off over the link.
-    pub heartbeat_hz: f64,
-    /// SYS_STATUS.
-    pub sys_status_hz: f64,
-    /// ATTITUDE (pitch and pitch rate; 10 Hz is smooth on a plot of a slow vehicle).
-    pub attitude_hz: f64,
-    /// SCALED_PRESSURE.
-    pub pressure_hz: f64,
-    /// VFR_HUD (depth as −alt, vertical speed as −climb).
-    pub depth_hz: f64,
-    /// NAMED_VALUE_FLOAT set (mass, bladder, controller terms…).
-    pub named_values_hz: f64,
-}
-
-impl Default for TelemetryRates {
-    fn default() -> Self {
-        Self {
-            heartbeat_hz: 1.0,
-            sys_status_hz: 1.0,
-            attitude_hz: 10.0,
-            pressure_hz: 2.0,
-            depth_hz: 2.0,
-            named_values_hz: 2.0,
-        }
-    }
-}
-
-/// How much link work the vehicle does, whatever comes in: the receive path examines a
-/// bounded number of frames per datagram and per second, and the streams send a bounded
-/// number of frames per second to all peers together. What is over the budget is dropped
-/// unread and counted ([`LinkStats::over_budget_datagrams`]).
-///
-/// The per-second budget is kept in three lanes of `frames_per_s` each, so that a flood
-/// cannot starve the operator: peers that sent a frame valid under our key in the last
-/// minute, and the host's preferred peer ([`VehicleLink::prefer`]: the configured ground
-/// station), draw on the first; with a key, other datagrams that start with a signed frame
-/// draw on the second; everything else on the third. A flood of unsigned frames, from any
-/// number of ports, empties only the third.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct LinkBudget {
-    /// Candidate frames examined in one datagram at most (32: a router packs a few frames
-    /// into a datagram; a 4 KiB datagram of 290 requests is an attack).
-    pub frames_per_datagram: usize,
-    /// Candidate frames examined per second of link time in each of the three lanes, on
-    /// average (2000: an FTP download at full speed is a few hundred requests a second)…
-    pub frames_per_s: f64,
-    /// … with bursts of up to this many (200).
-    pub frame_burst: f64,
-    /// Frames sent per second by the streams, all together (1000: a parameter list in a
-    /// few tens of milliseconds, logs at 90–240 kB/s).
-    pub stream_frames_per_s: f64,
-    /// … with bursts of up to this many (50, so one poll sends at most that).
-    pub stream_burst: f64,
-    /// Bytes read per second for CalcFileCRC32 (4 MiB/s, at most 64 KiB per poll).
-    pub crc_bytes_per_s: f64,
-}
-
-impl Default for LinkBudget {
-    fn default() -> Self {
-        Self {
-            frames_per_datagram: 32,
-            frames_per_s: 2000.0,
-            frame_burst: 200.0,
-            stream_frames_per_s: 1000.0,
-            stream_burst: 50.0,
-            crc_bytes_per_s: 4.0 * 1024.0 * 1024.0,
-        }
-    }
-}
-
-/// How the vehicle link is set up.
-#[derive(Debug, Clone)]
-pub struct VehicleConfig {
-    /// Our MAVLink system id (1).
-    pub system_id: u8,
-    /// Our component id (1, MAV_COMP_ID_AUTOPILOT1).
-    pub component_id: u8,
-    /// Telemetry rates.
-    pub rates: TelemetryRates,
-    /// Signing; None: everything is accepted unsigned and nothing is signed.
-    pub signing: Option<SigningSetup>,
-    /// With signing: still answer unsigned *reads* (parameter list/read, FTP list/read,
-    /// log list/download, mission count), so a plain telemetry viewer works. Writes,
-    /// commands and uploads always need a signature when a key is set. False (`sepiida fly
-    /// --signed-only`): unsigned frames get no answer at all, and the host sends telemetry
-    /// only to peers that sent a signed frame.
-    pub allow_unsigned_reads: bool,
-    /// The link's work budget.
-    pub budget: LinkBudget,
-}
-
-impl Default for VehicleConfig {
-    fn default() -> Self {
-        Self {
-            system_id: 1,
-            component_id: 1,
-            rates: TelemetryRates::default(),
-            signing: None,
-            allow_unsigned_reads: true,
-            budget: LinkBudget::default(),
-        }
-    }
-}
 
 /// Who sent a frame, by its MAVLink ids: replies are addressed to it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -184,137 +83,6 @@ pub struct Received {
     pub key_holder: bool,
     /// Part of the datagram was dropped unread (the frame budget ran out).
     pub over_budget: bool,
-}
-
-/// A token bucket on link time: `rate` per second, at most `burst` saved up.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct TokenBucket {
-    rate: f64,
-    burst: f64,
-    tokens: f64,
-    last_s: Option<f64>,
-}
-
-impl TokenBucket {
-    pub(crate) fn new(rate: f64, burst: f64) -> Self {
-        let burst = if burst.is_finite() {
-            burst.max(0.0)
-        } else {
-            0.0
-        };
-        Self {
-            rate: if rate.is_finite() { rate.max(0.0) } else { 0.0 },
-            burst,
-            tokens: burst,
-            last_s: None,
-        }
-    }
-
-    /// Add what accrued up to `now_s` (a clock that goes backward adds nothing).
-    pub(crate) fn refill(&mut self, now_s: f64) {
-        if !now_s.is_finite() {
-            return;
-        }
-        if let Some(t) = self.last_s {
-            let dt = (now_s - t).max(0.0);
-            self.tokens = (self.tokens + dt * self.rate).min(self.burst);
-        }
-        if self.last_s.is_none_or(|t| now_s > t) {
-            self.last_s = Some(now_s);
-        }
-    }
-
-    /// Whole tokens available.
-    pub(crate) fn available(&self) -> usize {
-        self.tokens.max(0.0) as usize
-    }
-
-    pub(crate) fn take(&mut self, n: usize) {
-        self.tokens = (self.tokens - n as f64).max(0.0);
-    }
-}
-
-/// Peers that proved the key are remembered this long (s) for the budget's first lane…
-const KEY_HOLDER_S: f64 = 60.0;
-/// … at most this many (the peer table's size; the one heard least recently goes).
-const MAX_KEY_HOLDERS: usize = 8;
-
-/// Which per-second frame budget a datagram draws on (see [`LinkBudget`]).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Lane {
-    /// From a key holder or the preferred peer.
-    Trusted,
-    /// With a key: from anyone else, starting with a frame that says it is signed.
-    SignedLooking,
-    /// The rest.
-    Other,
-}
-
-/// The three lanes of the frame budget and who may use the first.
-#[derive(Debug, Clone)]
-struct Lanes<P> {
-    trusted: TokenBucket,
-    signed_looking: TokenBucket,
-    other: TokenBucket,
-    preferred: Option<P>,
-    /// Peers whose frame passed the signature check, and when (s, link time).
-    key_holders: Vec<(P, f64)>,
-}
-
-impl<P: Copy + PartialEq> Lanes<P> {
-    fn new(b: &LinkBudget) -> Self {
-        let bucket = || TokenBucket::new(b.frames_per_s, b.frame_burst);
-        Self {
-            trusted: bucket(),
-            signed_looking: bucket(),
-            other: bucket(),
-            preferred: None,
-            key_holders: Vec::with_capacity(MAX_KEY_HOLDERS),
-        }
-    }
-
-    /// The lane for a datagram from `from` at `now_s`, its bucket refilled. Looking at the
-    /// first frame's flags costs nothing; whether the signature is right is only known
-    /// after the budget allowed the frame to be examined.
-    fn lane(&mut self, now_s: f64, from: P, signing: bool, datagram: &[u8]) -> Lane {
-        self.key_holders
-            .retain(|&(_, t)| now_s.is_finite() && now_s - t < KEY_HOLDER_S && now_s >= t);
-        let lane = if self.preferred == Some(from) || self.key_holders.iter().any(|k| k.0 == from) {
-            Lane::Trusted
-        } else if signing
-            && datagram.first() == Some(&crate::frame::STX_V2)
-            && datagram.get(2).is_some_and(|flags| flags & 0x01 != 0)
-        {
-            Lane::SignedLooking
-        } else {
-            Lane::Other
-        };
-        self.bucket(lane).refill(now_s);
-        lane
-    }
-
-    fn bucket(&mut self, lane: Lane) -> &mut TokenBucket {
-        match lane {
-            Lane::Trusted => &mut self.trusted,
-            Lane::SignedLooking => &mut self.signed_looking,
-            Lane::Other => &mut self.other,
-        }
-    }
-
-    /// `from` sent a frame that passed the signature check at `now_s`.
-    fn key_holder(&mut self, now_s: f64, from: P) {
-        if let Some(k) = self.key_holders.iter_mut().find(|k| k.0 == from) {
-            k.1 = now_s;
-            return;
-        }
-        if self.key_holders.len() >= MAX_KEY_HOLDERS
-            && let Some(oldest) = (0..self.key_holders.len())
-                .min_by(|&a, &b| self.key_holders[a].1.total_cmp(&self.key_holders[b].1))
-        {
-            self.key_holders.swap_remove(oldest);
-        }
-        self.key_holders.push((from, now_s));
-    }
 }
 
 /// Same text kinds are not repeated faster than this (s): a failing sensor reports a
