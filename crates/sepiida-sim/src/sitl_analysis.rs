@@ -10,7 +10,7 @@ use std::fmt;
 
 use sepiida_fsw::abort::Warning;
 use sepiida_fsw::mission::TurnAt;
-use sepiida_fsw::mission::{Mission, Step};
+use sepiida_fsw::mission::{Mission, Step, StepKind};
 use sepiida_fsw::{AbortReason, CycleRecord, Device, Event, ModeKind};
 use sepiida_model::idx;
 
@@ -141,8 +141,8 @@ pub const SETTLE_S: f64 = 60.0;
 pub struct Tracking {
     /// The step's index.
     pub step: usize,
-    /// The step's kind, as in the mission file.
-    pub kind: &'static str,
+    /// The step's kind.
+    pub kind: StepKind,
     /// How long the step had a reference (s).
     pub duration_s: f64,
     /// RMS of (reference − true pitch) over the whole step (deg).
@@ -364,6 +364,6 @@ mod tests {
         assert_eq!(tr.len(), 1);
         assert!((tr[0].rms_deg - 0.5f64.sqrt()).abs() < 1e-9, "{tr:?}");
         assert_eq!(tr[0].rms_settled_deg, Some(0.0));
-        assert_eq!(tr[0].kind, "yo");
+        assert_eq!(tr[0].kind, StepKind::Yo);
     }
 }

@@ -139,19 +139,11 @@ impl<P: Copy + PartialEq> VehicleLink<P> {
         use MavSeverity::*;
         match e {
             Event::Abort(r) => self.text(MAV_SEVERITY_EMERGENCY, &mapping::abort_text(r), out),
-            Event::Mission(MissionEvent::StepStarted { index, kind }) => self.text(
-                MAV_SEVERITY_INFO,
-                &format!("step {index} started: {kind}"),
-                out,
-            ),
-            Event::Mission(MissionEvent::Turn { at, depth_m }) => self.text(
-                MAV_SEVERITY_INFO,
-                &format!("yo turn at {at}: {depth_m:.1} m"),
-                out,
-            ),
-            Event::Mission(MissionEvent::Complete) => {
-                self.text(MAV_SEVERITY_NOTICE, "mission complete", out)
+            // The words are the event's own, the same on the operator's console.
+            Event::Mission(m @ MissionEvent::Complete) => {
+                self.text(MAV_SEVERITY_NOTICE, &m.to_string(), out)
             }
+            Event::Mission(m) => self.text(MAV_SEVERITY_INFO, &m.to_string(), out),
             Event::Warning(Warning::Depth { depth_m }) => self.text(
                 MAV_SEVERITY_WARNING,
                 &format!("depth warning: {depth_m:.1} m"),
