@@ -1,68 +1,139 @@
 //! Hydrodynamic forces and moment (paper eqs. 6–8, Table II) with the envelope rule of model
-//! spec §4.
+//! spec §4, written once for any [`Real`] (one vehicle in `f64`, or batch lanes).
 
+use crate::real::Real;
 use crate::vehicle::HydroCoefficients;
 
 /// Forces and moment from the flow, and where the fit was used outside its envelope.
+///
+/// `R` is the number type of the evaluation; the flags are its masks (`bool` for `f64`).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct HydroLoads {
+pub struct HydroLoads<R: Real = f64> {
     /// Angle of attack α = atan2(v3, v1) (rad); 0 at zero speed.
-    pub alpha_rad: f64,
+    pub alpha_rad: R,
     /// Speed through the water V (m/s).
-    pub speed_m_s: f64,
+    pub speed_m_s: R,
     /// Drag D ≥ 0 (N), along −velocity.
-    pub drag_n: f64,
+    pub drag_n: R,
     /// Lift L (N), perpendicular to the velocity.
-    pub lift_n: f64,
+    pub lift_n: R,
     /// Moment M_DL about CB (N·m), nose up positive.
-    pub moment_nm: f64,
+    pub moment_nm: R,
     /// Body-frame force on x_B (N).
-    pub force_x_n: f64,
+    pub force_x_n: R,
     /// Body-frame force on z_B (N).
-    pub force_z_n: f64,
+    pub force_z_n: R,
     /// |α| > α_max at a speed where α means something: L and M_DL used α held at ±α_max.
-    pub outside_envelope: bool,
+    pub outside_envelope: R::Mask,
     /// The drag polynomial went negative at a speed where α means something, and D was held
     /// at 0.
-    pub drag_clamped: bool,
+    pub drag_clamped: R::Mask,
 }
 
-impl HydroCoefficients {
+/// [`HydroCoefficients`] in the number type of an evaluation: for the batch integrator each
+/// coefficient holds one member's value per lane.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HydroTerms<R> {
+    k_d0: R,
+    k_d: R,
+    k_l0: R,
+    k_alpha: R,
+    k_m0: R,
+    k_m: R,
+    k_q: R,
+    k_omega1: R,
+    k_omega2: R,
+    alpha_max_rad: R,
+    envelope_min_speed_m_s: R,
+}
+
+impl From<&HydroCoefficients> for HydroTerms<f64> {
+    fn from(c: &HydroCoefficients) -> Self {
+        Self {
+            k_d0: c.k_d0,
+            k_d: c.k_d,
+            k_l0: c.k_l0,
+            k_alpha: c.k_alpha,
+            k_m0: c.k_m0,
+            k_m: c.k_m,
+            k_q: c.k_q,
+            k_omega1: c.k_omega1,
+            k_omega2: c.k_omega2,
+            alpha_max_rad: c.alpha_max_rad,
+            envelope_min_speed_m_s: c.envelope_min_speed_m_s,
+        }
+    }
+}
+
+impl HydroTerms<f64> {
+    /// The terms of `N` members side by side, one lane each, packed by `pack`.
+    pub fn lanes<R, const N: usize>(
+        members: [&Self; N],
+        pack: impl Fn([f64; N]) -> R,
+    ) -> HydroTerms<R> {
+        let lane = |get: fn(&Self) -> f64| pack(members.map(get));
+        HydroTerms {
+            k_d0: lane(|c| c.k_d0),
+            k_d: lane(|c| c.k_d),
+            k_l0: lane(|c| c.k_l0),
+            k_alpha: lane(|c| c.k_alpha),
+            k_m0: lane(|c| c.k_m0),
+            k_m: lane(|c| c.k_m),
+            k_q: lane(|c| c.k_q),
+            k_omega1: lane(|c| c.k_omega1),
+            k_omega2: lane(|c| c.k_omega2),
+            alpha_max_rad: lane(|c| c.alpha_max_rad),
+            envelope_min_speed_m_s: lane(|c| c.envelope_min_speed_m_s),
+        }
+    }
+}
+
+impl<R: Real> HydroTerms<R> {
     /// Loads for body-frame velocity (v1, v3) and pitch rate q.
     ///
     /// The lift acts perpendicular to the velocity, so only the drag and the moment exchange
     /// energy with the flow; D is never negative, which keeps the forces from doing positive
     /// work on the vehicle (docs/model.md §3: a model must never create energy).
+    ///
+    /// At zero speed α means nothing and only the damping acts: that case is a mask, not a
+    /// branch, so that lanes at rest and lanes in motion share one evaluation. The values
+    /// computed for it (0/0 in sin α) are discarded by [`Real::select`].
     #[inline(always)]
-    pub fn loads(&self, v1: f64, v3: f64, q: f64) -> HydroLoads {
+    pub fn loads(&self, v1: R, v3: R, q: R) -> HydroLoads<R> {
+        let zero = R::splat(0.0);
         let v_sq = v1 * v1 + v3 * v3;
         // q damping is independent of V: it is the only damping of a vehicle at rest.
         let damping = self.k_omega1 * q + self.k_omega2 * q * q.abs();
-        if v_sq == 0.0 {
-            return HydroLoads {
-                moment_nm: damping,
-                ..HydroLoads::default()
-            };
-        }
+        let at_rest = v_sq.eq_mask(zero);
         let speed = v_sq.sqrt();
         let alpha = v3.atan2(v1);
         let (sin_a, cos_a) = (v3 / speed, v1 / speed);
         let alpha_fit = alpha.clamp(-self.alpha_max_rad, self.alpha_max_rad);
         let drag_poly = self.k_d0 + self.k_d * alpha * alpha;
-        let drag = drag_poly.max(0.0) * v_sq;
+        let drag = drag_poly.max(zero) * v_sq;
         let lift = (self.k_l0 + self.k_alpha * alpha_fit) * v_sq;
         let moment = (self.k_m0 + self.k_m * alpha_fit) * v_sq + self.k_q * q * v_sq + damping;
+        let moving = speed.ge_mask(self.envelope_min_speed_m_s) & !at_rest;
+        let flowing = |x: R| R::select(at_rest, zero, x);
         HydroLoads {
-            alpha_rad: alpha,
-            speed_m_s: speed,
-            drag_n: drag,
-            lift_n: lift,
-            moment_nm: moment,
-            force_x_n: -drag * cos_a + lift * sin_a,
-            force_z_n: -drag * sin_a - lift * cos_a,
-            outside_envelope: alpha != alpha_fit && speed >= self.envelope_min_speed_m_s,
-            drag_clamped: drag_poly < 0.0 && speed >= self.envelope_min_speed_m_s,
+            alpha_rad: flowing(alpha),
+            speed_m_s: flowing(speed),
+            drag_n: flowing(drag),
+            lift_n: flowing(lift),
+            moment_nm: R::select(at_rest, damping, moment),
+            force_x_n: flowing(-drag * cos_a + lift * sin_a),
+            force_z_n: flowing(-drag * sin_a - lift * cos_a),
+            outside_envelope: alpha.ne_mask(alpha_fit) & moving,
+            drag_clamped: drag_poly.lt_mask(zero) & moving,
         }
+    }
+}
+
+impl HydroCoefficients {
+    /// Loads for body-frame velocity (v1, v3) and pitch rate q ([`HydroTerms::loads`]).
+    #[inline]
+    pub fn loads(&self, v1: f64, v3: f64, q: f64) -> HydroLoads {
+        HydroTerms::from(self).loads(v1, v3, q)
     }
 }
 

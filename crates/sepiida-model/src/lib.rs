@@ -2,9 +2,11 @@
 //! bladder: the model of the Sepiida vehicle (Garcia Rangel et al., Robotica 2021) after
 //! Leonard & Graver (IEEE JOE 2001), as specified in the repository's `docs/model.md`.
 //!
-//! Pure `f64`, no I/O: the vehicle description and its validation ([`Vehicle`]), the
-//! hydrodynamic loads with the envelope rule ([`HydroCoefficients::loads`]), the equations of
-//! motion in momentum form ([`Plant`]) and the steady glide ([`SteadyGlide`]).
+//! No I/O: the vehicle description and its validation ([`Vehicle`]), the hydrodynamic loads
+//! with the envelope rule ([`HydroCoefficients::loads`]), the equations of motion in momentum
+//! form ([`Plant`]) and the steady glide ([`SteadyGlide`]). The loads and the equations of
+//! motion are written once, generic over the number type ([`Real`]): `f64` here, lanes of
+//! several members at once in the batch integrator of `sepiida-sim`.
 //!
 //! ```
 //! use sepiida_model::{Plant, ModelOptions, SteadyGlide, Vehicle};
@@ -22,12 +24,16 @@
 
 pub mod dynamics;
 pub mod hydro;
+pub mod real;
 pub mod trim;
 pub mod validate;
 pub mod vehicle;
 
-pub use dynamics::{Commands, ModelOptions, Observation, Plant, STATE_LEN, State, idx};
-pub use hydro::HydroLoads;
+pub use dynamics::{
+    Coefficients, Commands, ModelOptions, Observation, Plant, STATE_LEN, State, idx,
+};
+pub use hydro::{HydroLoads, HydroTerms};
+pub use real::Real;
 pub use trim::{Shortfall, SteadyGlide, TrimError};
 pub use validate::Invalid;
 pub use vehicle::{

@@ -2,10 +2,12 @@
 //!
 //! [`run_batch`] runs [`LANES`] simulations at once: every state variable, every vehicle
 //! constant and every command is a vector of one value per member ([`wide::f64x4`]), and
-//! one evaluation of the right-hand side evaluates all members. It is the documented model
-//! of [`sepiida_model::Plant`] (all 8 states, the servos, the envelope flags), the same
-//! RK4 loop as [`Simulation::run_streaming`] (four evaluations a step, t = t₀ + n·h within a
-//! segment), term for term in the same order.
+//! one evaluation of the right-hand side evaluates all members. The right-hand side is the
+//! model's own, [`sepiida_model::Coefficients::evaluate`], written once and generic over
+//! the number type: here it runs in [`Lanes`], with the coefficients each member's
+//! [`sepiida_model::Plant`] holds. The step is the same RK4 loop as
+//! [`Simulation::run_streaming`] (four evaluations a step, t = t₀ + n·h within a segment),
+//! term for term in the same order.
 //!
 //! Not the same bits: `atan2` and `sin_cos` are `wide`'s vector polynomials, not the C
 //! library's scalar functions, and differ from them in the last bit or two. That is where
@@ -18,8 +20,11 @@
 //! reference scenario, stop events, model switches) run one at a time through
 //! [`Simulation::run_streaming`]; [`can_batch`] says which. A member whose state stops being finite leaves its lane
 //! masked: its error is kept, its samples stop, the other lanes go on.
+//!
+//! Behind the `batch` feature: the onboard program, which never runs a sweep, does not
+//! link it (nor `wide`).
 
-use sepiida_model::{STATE_LEN, State, idx};
+use sepiida_model::{Coefficients, Real, STATE_LEN, State};
 use wide::{CmpEq, CmpGe, CmpGt, CmpLt, CmpNe, f64x4};
 
 use crate::integrate::IntegrationError;
@@ -29,7 +34,97 @@ use crate::scenario::{IntegratorChoice, Scenario};
 /// Members stepped together.
 pub const LANES: usize = 4;
 
-type V = f64x4;
+/// One value per member: `wide`'s vector as the model's number type.
+///
+/// A newtype because of the orphan rule: neither [`Real`] nor `f64x4` is this crate's, and
+/// [`Real`] is implemented here, beside the one integrator that needs it, so that
+/// `sepiida-model` depends on no SIMD crate (docs/decisions.md). Each operation is `wide`'s,
+/// lane by lane; the comparisons give `wide`'s all-ones lane masks.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[repr(transparent)]
+struct Lanes(f64x4);
+
+macro_rules! lanewise {
+    ($($op:ident $f:ident),*) => {$(
+        impl std::ops::$op for Lanes {
+            type Output = Self;
+            #[inline(always)]
+            fn $f(self, other: Self) -> Self {
+                Self(std::ops::$op::$f(self.0, other.0))
+            }
+        }
+    )*};
+}
+lanewise!(Add add, Sub sub, Mul mul, Div div);
+
+impl std::ops::Neg for Lanes {
+    type Output = Self;
+    #[inline(always)]
+    fn neg(self) -> Self {
+        Self(-self.0)
+    }
+}
+
+impl Real for Lanes {
+    type Mask = f64x4;
+
+    #[inline(always)]
+    fn splat(x: f64) -> Self {
+        Self(f64x4::splat(x))
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        Self(self.0.sqrt())
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        Self(self.0.abs())
+    }
+    #[inline(always)]
+    fn atan2(self, x: Self) -> Self {
+        Self(self.0.atan2(x.0))
+    }
+    #[inline(always)]
+    fn sin_cos(self) -> (Self, Self) {
+        let (s, c) = self.0.sin_cos();
+        (Self(s), Self(c))
+    }
+    #[inline(always)]
+    fn min(self, other: Self) -> Self {
+        Self(other.0.cmp_lt(self.0).blend(other.0, self.0))
+    }
+    #[inline(always)]
+    fn max(self, other: Self) -> Self {
+        Self(self.0.cmp_gt(other.0).blend(self.0, other.0))
+    }
+    #[inline(always)]
+    fn clamp(self, lo: Self, hi: Self) -> Self {
+        let x = self.0.cmp_lt(lo.0).blend(lo.0, self.0);
+        Self(x.cmp_gt(hi.0).blend(hi.0, x))
+    }
+    #[inline(always)]
+    fn eq_mask(self, other: Self) -> f64x4 {
+        self.0.cmp_eq(other.0)
+    }
+    #[inline(always)]
+    fn ne_mask(self, other: Self) -> f64x4 {
+        self.0.cmp_ne(other.0)
+    }
+    #[inline(always)]
+    fn lt_mask(self, other: Self) -> f64x4 {
+        self.0.cmp_lt(other.0)
+    }
+    #[inline(always)]
+    fn ge_mask(self, other: Self) -> f64x4 {
+        self.0.cmp_ge(other.0)
+    }
+    #[inline(always)]
+    fn select(mask: f64x4, if_true: Self, if_false: Self) -> Self {
+        Self(mask.blend(if_true.0, if_false.0))
+    }
+}
+
+type V = Lanes;
 
 /// Whether a member can share batches with the others of `reference`'s timing: fixed-step
 /// RK4 with the reference's step, its duration, sample interval and command times, no stop
@@ -41,7 +136,7 @@ pub fn can_batch(sim: &Simulation, reference: &Scenario) -> bool {
         return false;
     };
     matches!(b.integrator, IntegratorChoice::Rk4(r) if r.step_s == rk.step_s)
-        && sim.options.hydrodynamics
+        && sim.plant.options().hydrodynamics
         && !b.stop_at_surface
         && b.stop_at_depth_m.is_none()
         && b.duration_s == a.duration_s
@@ -85,212 +180,46 @@ pub fn run_batch(
         .collect()
 }
 
-/// Per-lane constants of the model (a vehicle's numbers and its commands).
-struct Lanes {
-    g: V,
-    m: V,
-    r3: V,
-    half_stroke: V,
-    end_stop: V,
-    mass_tau: V,
-    mass_vmax: V,
-    neutral: V,
-    bladder_tau: V,
-    bladder_qmax: V,
-    rho: V,
-    w_m: V,
-    w_x: V,
-    w_z: V,
-    bladder_x: V,
-    inv_a: V,
-    inv_b: V,
-    j2: V,
-    k_d0: V,
-    k_d: V,
-    k_l0: V,
-    k_alpha: V,
-    k_m0: V,
-    k_m: V,
-    k_q: V,
-    k_omega1: V,
-    k_omega2: V,
-    alpha_max: V,
-    envelope_speed: V,
-    cmd_mass: V,
-    cmd_bladder: V,
+/// The members' coefficients (vehicle numbers and commands in force), one member per lane;
+/// the lanes past the members repeat member 0.
+fn coefficients(sims: &[&mut Simulation]) -> Coefficients<V> {
+    let members = std::array::from_fn(|l| sims.get(l).unwrap_or(&sims[0]).plant.coefficients());
+    Coefficients::lanes(members, |a| Lanes(f64x4::from(a)))
 }
 
-/// One lane's value of each, for lanes 0..n; the missing lanes repeat lane 0.
-fn gather(sims: &[&mut Simulation], f: impl Fn(&Simulation) -> f64) -> V {
-    let mut a = [f(sims[0]); LANES];
-    for (x, s) in a.iter_mut().zip(sims) {
-        *x = f(s);
-    }
-    V::from(a)
+/// ẏ = f(y) for every lane, with the envelope flags (outside α_max, drag clamped) as lane
+/// masks.
+#[inline(always)]
+fn evaluate(c: &Coefficients<V>, y: &[V; STATE_LEN]) -> ([V; STATE_LEN], f64x4, f64x4) {
+    let (dy, obs) = c.evaluate(y, true);
+    (dy, obs.hydro.outside_envelope, obs.hydro.drag_clamped)
 }
 
-impl Lanes {
-    fn new(sims: &[&mut Simulation]) -> Self {
-        let v = |f: fn(&sepiida_model::Vehicle) -> f64| gather(sims, |s| f(s.plant.vehicle()));
-        Lanes {
-            g: v(|v| v.gravity_m_s2),
-            m: v(|v| v.movable.mass_kg),
-            r3: v(|v| v.movable.z_offset_m),
-            half_stroke: v(|v| 0.5 * v.movable.stroke_m),
-            end_stop: v(|v| v.movable.end_stop_m),
-            mass_tau: v(|v| v.movable.time_constant_s),
-            mass_vmax: v(|v| v.movable.max_speed_m_s),
-            neutral: v(|v| v.bladder.neutral_m3),
-            bladder_tau: v(|v| v.bladder.time_constant_s),
-            bladder_qmax: v(|v| v.bladder.max_flow_m3_s),
-            rho: v(|v| v.water_density_kg_m3),
-            w_m: v(|v| v.offset_mass.mass_kg),
-            w_x: v(|v| v.offset_mass.x_m),
-            w_z: v(|v| v.offset_mass.z_m),
-            bladder_x: v(|v| v.bladder.x_offset_m),
-            // As Plant::new computes them.
-            inv_a: v(|v| {
-                let m_rigid = v.hull_mass_kg() + v.movable.mass_kg + v.offset_mass.mass_kg;
-                1.0 / (m_rigid + v.added_mass_surge_kg)
-            }),
-            inv_b: v(|v| {
-                let m_rigid = v.hull_mass_kg() + v.movable.mass_kg + v.offset_mass.mass_kg;
-                1.0 / (m_rigid + v.added_mass_heave_kg)
-            }),
-            j2: v(|v| {
-                let w = v.offset_mass;
-                v.hull_inertia_kg_m2
-                    + v.added_inertia_pitch_kg_m2
-                    + w.mass_kg * (w.x_m * w.x_m + w.z_m * w.z_m)
-            }),
-            k_d0: v(|v| v.hydro.k_d0),
-            k_d: v(|v| v.hydro.k_d),
-            k_l0: v(|v| v.hydro.k_l0),
-            k_alpha: v(|v| v.hydro.k_alpha),
-            k_m0: v(|v| v.hydro.k_m0),
-            k_m: v(|v| v.hydro.k_m),
-            k_q: v(|v| v.hydro.k_q),
-            k_omega1: v(|v| v.hydro.k_omega1),
-            k_omega2: v(|v| v.hydro.k_omega2),
-            alpha_max: v(|v| v.hydro.alpha_max_rad),
-            envelope_speed: v(|v| v.hydro.envelope_min_speed_m_s),
-            cmd_mass: gather(sims, |s| s.plant.commands().mass_position_m),
-            cmd_bladder: gather(sims, |s| s.plant.commands().bladder_volume_m3),
-        }
-    }
-
-    /// ẏ = f(y) for every lane, with the envelope flags (outside α_max, drag clamped) as
-    /// lane masks. Plant::evaluate's arithmetic in its order.
-    #[inline(always)]
-    fn evaluate(&self, y: &[V; STATE_LEN]) -> ([V; STATE_LEN], V, V) {
-        let zero = V::splat(0.0);
-        let g = self.g;
-        let (sin_t, cos_t) = y[idx::THETA].sin_cos();
-        // Servo rates: first-order, rate-limited (std's clamp: below → lo, above → hi).
-        let clamp = |x: V, lo: V, hi: V| {
-            let x = x.cmp_lt(lo).blend(lo, x);
-            x.cmp_gt(hi).blend(hi, x)
-        };
-        let target = self
-            .end_stop
-            .cmp_lt(self.cmd_mass)
-            .blend(self.end_stop, self.cmd_mass);
-        let mass_rate = clamp(
-            (target - y[idx::R_M]) / self.mass_tau,
-            -self.mass_vmax,
-            self.mass_vmax,
-        );
-        let bladder_rate = clamp(
-            (self.cmd_bladder - y[idx::V_B]) / self.bladder_tau,
-            -self.bladder_qmax,
-            self.bladder_qmax,
-        );
-        // Velocities from the momenta (Schur complement on q).
-        let (m, r3) = (self.m, self.r3);
-        let r1 = y[idx::R_M] - self.half_stroke;
-        let c = m * r3 + self.w_m * self.w_z;
-        let d = -(m * r1 + self.w_m * self.w_x);
-        let e = self.j2 + m * (r1 * r1 + r3 * r3);
-        let h1 = y[idx::P1] - m * mass_rate;
-        let h3 = y[idx::P3];
-        let h2 = y[idx::PI2] - m * r3 * mass_rate;
-        let (inv_a, inv_b) = (self.inv_a, self.inv_b);
-        let q = (h2 - c * h1 * inv_a - d * h3 * inv_b) / (e - c * c * inv_a - d * d * inv_b);
-        let v1 = (h1 - c * q) * inv_a;
-        let v3 = (h3 - d * q) * inv_b;
-
-        // Net heaviness (+ 0.0: the plant's extra heaviness, 0 in a scenario).
-        let m0 = self.rho * (self.neutral - y[idx::V_B]) + zero;
-
-        // Hydrodynamic loads, with the zero-speed case as a lane mask.
-        let v_sq = v1 * v1 + v3 * v3;
-        let damping = self.k_omega1 * q + self.k_omega2 * q * q.abs();
-        let at_rest = v_sq.cmp_eq(zero);
-        let speed = v_sq.sqrt();
-        let alpha = v3.atan2(v1);
-        let (sin_a, cos_a) = (v3 / speed, v1 / speed);
-        let alpha_fit = clamp(alpha, -self.alpha_max, self.alpha_max);
-        let drag_poly = self.k_d0 + self.k_d * alpha * alpha;
-        // f64::max(drag_poly, 0): 0 also where the polynomial is NaN.
-        let drag = drag_poly.cmp_gt(zero).blend(drag_poly, zero) * v_sq;
-        let lift = (self.k_l0 + self.k_alpha * alpha_fit) * v_sq;
-        let moment = (self.k_m0 + self.k_m * alpha_fit) * v_sq + self.k_q * q * v_sq + damping;
-        let force_x = at_rest.blend(zero, -drag * cos_a + lift * sin_a);
-        let force_z = at_rest.blend(zero, -drag * sin_a - lift * cos_a);
-        let moment = at_rest.blend(damping, moment);
-        let fast = speed.cmp_ge(self.envelope_speed) & !at_rest;
-        let outside = alpha.cmp_ne(alpha_fit) & fast;
-        let clamped = drag_poly.cmp_lt(zero) & fast;
-
-        let f1 = -m0 * g * sin_t + force_x;
-        let f3 = m0 * g * cos_t + force_z;
-        let delta_v = y[idx::V_B] - self.neutral;
-        let torque = -m * g * (r1 * cos_t + r3 * sin_t)
-            - self.w_m * g * (self.w_x * cos_t + self.w_z * sin_t)
-            + self.bladder_x * self.rho * g * delta_v * cos_t
-            + moment;
-        let (p1, p3) = (y[idx::P1], y[idx::P3]);
-        let x_dot = v1 * cos_t + v3 * sin_t;
-        let z_dot = -v1 * sin_t + v3 * cos_t;
-        let dy = [
-            x_dot,
-            z_dot,
-            q,
-            -p3 * q + f1,
-            p1 * q + f3,
-            p3 * v1 - p1 * v3 + torque,
-            mass_rate,
-            bladder_rate,
-        ];
-        (dy, outside, clamped)
-    }
-
-    /// One RK4 step from (y, k1 = f(y)): Rk4::advance_with_first_stage's arithmetic.
-    #[inline(always)]
-    fn rk4(&self, y: &[V; STATE_LEN], k1: &[V; STATE_LEN], h: f64) -> [V; STATE_LEN] {
-        let stage = |k: &[V; STATE_LEN], c: f64| {
-            let c = V::splat(c);
-            let mut out = *y;
-            for i in 0..STATE_LEN {
-                // axpy's `0.0 + 1.0 · k`, kept for its signed zeros.
-                out[i] += c * (V::splat(0.0) + V::splat(1.0) * k[i]);
-            }
-            out
-        };
-        let k2 = self.evaluate(&stage(k1, 0.5 * h)).0;
-        let k3 = self.evaluate(&stage(&k2, 0.5 * h)).0;
-        let k4 = self.evaluate(&stage(&k3, h)).0;
-        let (w, two) = (V::splat(h / 6.0), V::splat(2.0));
+/// One RK4 step from (y, k1 = f(y)): Rk4::advance_with_first_stage's arithmetic.
+#[inline(always)]
+fn rk4(c: &Coefficients<V>, y: &[V; STATE_LEN], k1: &[V; STATE_LEN], h: f64) -> [V; STATE_LEN] {
+    let stage = |k: &[V; STATE_LEN], s: f64| {
+        let s = V::splat(s);
         let mut out = *y;
         for i in 0..STATE_LEN {
-            out[i] += w * (k1[i] + two * k2[i] + two * k3[i] + k4[i]);
+            // axpy's `0.0 + 1.0 · k`, kept for its signed zeros.
+            out[i] = out[i] + s * (V::splat(0.0) + V::splat(1.0) * k[i]);
         }
         out
+    };
+    let k2 = evaluate(c, &stage(k1, 0.5 * h)).0;
+    let k3 = evaluate(c, &stage(&k2, 0.5 * h)).0;
+    let k4 = evaluate(c, &stage(&k3, h)).0;
+    let (w, two) = (V::splat(h / 6.0), V::splat(2.0));
+    let mut out = *y;
+    for i in 0..STATE_LEN {
+        out[i] = out[i] + w * (k1[i] + two * k2[i] + two * k3[i] + k4[i]);
     }
+    out
 }
 
 fn lane(y: &[V; STATE_LEN], l: usize) -> State {
-    std::array::from_fn(|i| y[i].to_array()[l])
+    std::array::from_fn(|i| y[i].0.to_array()[l])
 }
 
 /// Up to [`LANES`] batchable members together: Simulation::run_rk4 without the events.
@@ -308,13 +237,16 @@ fn run_group(
         let c = s.scenario.schedule[0].commands;
         s.plant.set_commands(c);
     }
-    let mut lanes = Lanes::new(sims);
+    let mut lanes = coefficients(sims);
     let starts: Vec<State> = sims.iter().map(|s| s.initial_state()).collect();
-    let mut y: [V; STATE_LEN] =
-        std::array::from_fn(|i| V::from(std::array::from_fn(|l| starts[l.min(n - 1)][i])));
+    let mut y: [V; STATE_LEN] = std::array::from_fn(|i| {
+        Lanes(f64x4::from(std::array::from_fn(|l| {
+            starts[l.min(n - 1)][i]
+        })))
+    });
     let mut t = 0.0;
     let mut next_change = 1;
-    let mut k1 = lanes.evaluate(&y).0;
+    let mut k1 = evaluate(&lanes, &y).0;
     let mut stats: Vec<Stats> = sims
         .iter()
         .zip(&starts)
@@ -338,11 +270,11 @@ fn run_group(
             let (steps, whole) = segment_steps(seg_start, seg_end, step_s);
             for j in 1..=steps {
                 let (h, t_new) = segment_step(j, steps, whole, seg_start, seg_end, t, step_s);
-                let y_new = lanes.rk4(&y, &k1, h);
+                let y_new = rk4(&lanes, &y, &k1, h);
                 let finite = y_new
                     .iter()
-                    .fold(V::splat(f64::from_bits(u64::MAX)), |acc, v| {
-                        acc & v.is_finite()
+                    .fold(f64x4::splat(f64::from_bits(u64::MAX)), |acc, v| {
+                        acc & v.0.is_finite()
                     })
                     .move_mask();
                 let failed = running & !finite;
@@ -357,7 +289,7 @@ fn run_group(
                         break 'samples;
                     }
                 }
-                let (k, outside, clamped) = lanes.evaluate(&y_new);
+                let (k, outside, clamped) = evaluate(&lanes, &y_new);
                 let (outside, clamped) = (outside.move_mask(), clamped.move_mask());
                 for (l, st) in stats.iter_mut().enumerate() {
                     if running & (1 << l) != 0 {
@@ -373,10 +305,9 @@ fn run_group(
                     let c = s.scenario.schedule[next_change].commands;
                     s.plant.set_commands(c);
                 }
-                lanes.cmd_mass = gather(sims, |s| s.plant.commands().mass_position_m);
-                lanes.cmd_bladder = gather(sims, |s| s.plant.commands().bladder_volume_m3);
+                lanes = coefficients(sims);
                 next_change += 1;
-                k1 = lanes.evaluate(&y).0;
+                k1 = evaluate(&lanes, &y).0;
             }
         }
         for (l, (s, st)) in sims.iter().zip(&mut stats).enumerate() {

@@ -13,6 +13,7 @@
 //! ```
 #![warn(missing_docs)]
 
+#[cfg(feature = "batch")]
 pub mod batch;
 pub mod columns;
 pub mod integrate;
@@ -20,6 +21,7 @@ pub mod run;
 pub mod scenario;
 pub mod sitl;
 
+#[cfg(feature = "batch")]
 pub use batch::{LANES, can_batch, run_batch};
 pub use integrate::{
     Crossing, DormandPrince54, IntegrationError, Integrator, OdeSystem, Rk4, StopCondition,

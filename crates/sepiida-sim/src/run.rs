@@ -149,7 +149,6 @@ pub struct Run {
 pub struct Simulation {
     pub(crate) plant: Plant,
     pub(crate) scenario: Scenario,
-    pub(crate) options: ModelOptions,
 }
 
 impl Simulation {
@@ -163,7 +162,6 @@ impl Simulation {
         Self {
             plant: Plant::new(vehicle, options),
             scenario,
-            options,
         }
     }
 
