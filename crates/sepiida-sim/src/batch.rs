@@ -4,7 +4,7 @@
 //! constant and every command is a vector of one value per member ([`wide::f64x4`]), and
 //! one evaluation of the right-hand side evaluates all members. The right-hand side is the
 //! model's own, [`sepiida_model::Coefficients::evaluate`], written once and generic over
-//! the number type: here it runs in [`Lanes`], with the coefficients each member's
+//! the number type: here it runs in `Lanes`, with the coefficients each member's
 //! [`sepiida_model::Plant`] holds. The step is the same RK4 loop as
 //! [`Simulation::run_streaming`] (four evaluations a step, t = t₀ + n·h within a segment),
 //! term for term in the same order.
@@ -21,8 +21,8 @@
 //! [`Simulation::run_streaming`]; [`can_batch`] says which. A member whose state stops being finite leaves its lane
 //! masked: its error is kept, its samples stop, the other lanes go on.
 //!
-//! Behind the `batch` feature: the onboard program, which never runs a sweep, does not
-//! link it (nor `wide`).
+//! Behind the `batch` feature, with the `wide` dependency: the onboard program, which never
+//! runs a sweep, does not compile it.
 
 use sepiida_model::{Coefficients, Real, STATE_LEN, State};
 use wide::{CmpEq, CmpGe, CmpGt, CmpLt, CmpNe, f64x4};
@@ -325,4 +325,133 @@ fn run_group(
             None => Ok(st.summary(t, StopReason::EndOfScenario)),
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sepiida_model::{
+        Commands, ModelOptions, PAPER_VEHICLE_TOML, Plant, ROGUE_VEHICLE_TOML, Vehicle,
+    };
+
+    /// Four plants that between them take both sides of the right-hand side's branches: at
+    /// rest and moving, inside the envelope and outside it, the servo inside its rate limit
+    /// and at it, heading for an end stop short of the command; the pump at its flow limit,
+    /// an extra heaviness, another vehicle.
+    fn members() -> [(Plant, State); LANES] {
+        let paper = Vehicle::from_toml_str(PAPER_VEHICLE_TOML).unwrap();
+        let rogue = Vehicle::from_toml_str(ROGUE_VEHICLE_TOML).unwrap();
+        let plant = |v: &Vehicle, mass: f64, bladder: f64| {
+            let mut p = Plant::new(v.clone(), ModelOptions::default());
+            p.set_commands(Commands {
+                mass_position_m: mass * v.movable.stroke_m,
+                bladder_volume_m3: v.bladder.neutral_m3 + bladder,
+            });
+            p
+        };
+        let at_rest = plant(&paper, 0.5, 0.0);
+        let y_rest = at_rest.state_at_rest(
+            3.0,
+            0.1,
+            0.5 * paper.movable.stroke_m,
+            paper.bladder.neutral_m3,
+        );
+        let mut short_stop = paper.clone();
+        short_stop.movable.end_stop_m = 0.08;
+        let mut heavy = plant(&short_stop, 1.0, -200e-6);
+        heavy.set_extra_heaviness_kg(0.03);
+        let y_heavy = heavy.state_with_velocity(
+            heavy.state_at_rest(8.0, -0.5, 0.079, paper.bladder.neutral_m3 + 50e-6),
+            0.3,
+            0.05,
+            -0.02,
+        );
+        let climbing = plant(&paper, 0.2, 100e-6);
+        let y_climbing = climbing.state_with_velocity(
+            climbing.state_at_rest(20.0, 0.6, 0.07, paper.bladder.neutral_m3),
+            0.25,
+            -0.12,
+            0.1,
+        );
+        let other = plant(&rogue, 0.51, 30e-6);
+        let y_other = other.state_with_velocity(
+            other.state_at_rest(
+                50.0,
+                -0.3,
+                0.5 * rogue.movable.stroke_m,
+                rogue.bladder.neutral_m3,
+            ),
+            0.1,
+            0.4,
+            0.0,
+        );
+        [
+            (at_rest, y_rest),
+            (heavy, y_heavy),
+            (climbing, y_climbing),
+            (other, y_other),
+        ]
+    }
+
+    #[test]
+    fn each_lane_evaluates_its_members_plant() {
+        let members = members();
+        let lanes =
+            Coefficients::lanes(std::array::from_fn(|l| members[l].0.coefficients()), |a| {
+                Lanes(f64x4::from(a))
+            });
+        let y: [V; STATE_LEN] =
+            std::array::from_fn(|i| Lanes(f64x4::from(std::array::from_fn(|l| members[l].1[i]))));
+        let (dy, obs) = lanes.evaluate(&y, true);
+        let at = |x: V, l: usize| x.0.to_array()[l];
+        let flag = |m: f64x4, l: usize| m.move_mask() & (1 << l) != 0;
+        for (l, (plant, y)) in members.iter().enumerate() {
+            let (dy_s, obs_s) = plant.evaluate(y);
+            // Without atan2 and sin_cos in their way, the velocities, the servo and pump
+            // rates and the heaviness are the same bits.
+            let exact = [
+                (obs.v1, obs_s.v1),
+                (obs.v3, obs_s.v3),
+                (obs.q, obs_s.q),
+                (obs.mass_rate_m_s, obs_s.mass_rate_m_s),
+                (obs.bladder_rate_m3_s, obs_s.bladder_rate_m3_s),
+                (obs.net_heaviness_kg, obs_s.net_heaviness_kg),
+                (obs.hydro.speed_m_s, obs_s.hydro.speed_m_s),
+            ];
+            for (k, (v, s)) in exact.into_iter().enumerate() {
+                assert_eq!(at(v, l).to_bits(), s.to_bits(), "lane {l}, quantity {k}");
+            }
+            // The rest through wide's atan2 and sin_cos: the last bit or two.
+            for i in 0..STATE_LEN {
+                let d = (at(dy[i], l) - dy_s[i]).abs();
+                assert!(
+                    d <= 1e-14 * (1.0 + dy_s[i].abs()),
+                    "lane {l}: ẏ[{i}] {} vs {}",
+                    at(dy[i], l),
+                    dy_s[i]
+                );
+            }
+            let d_moment = (at(obs.hydro.moment_nm, l) - obs_s.hydro.moment_nm).abs();
+            assert!(
+                d_moment <= 1e-14 * (1.0 + obs_s.hydro.moment_nm.abs()),
+                "lane {l}: moment"
+            );
+            assert_eq!(
+                flag(obs.hydro.outside_envelope, l),
+                obs_s.hydro.outside_envelope
+            );
+            assert_eq!(flag(obs.hydro.drag_clamped, l), obs_s.hydro.drag_clamped);
+        }
+        // The members really take different sides: at rest and moving, the servo short of
+        // its limit (member 1: short of it only because it heads for the end stop, not the
+        // command) and at it.
+        let obs: Vec<_> = members.iter().map(|(p, y)| p.evaluate(y).1).collect();
+        assert_eq!(obs[0].hydro.speed_m_s, 0.0);
+        assert!(obs[1..].iter().all(|o| o.hydro.speed_m_s > 0.1));
+        assert!(!obs[1].hydro.outside_envelope && obs[3].hydro.outside_envelope);
+        let limit = members[1].0.vehicle().movable.max_speed_m_s;
+        assert!(obs[1].mass_rate_m_s > 0.0 && obs[1].mass_rate_m_s < limit);
+        assert_eq!(obs[2].mass_rate_m_s, -limit);
+        assert!(obs[3].mass_rate_m_s.abs() < limit && obs[3].mass_rate_m_s != 0.0);
+    }
 }

@@ -44,15 +44,16 @@ fn batch(sims: &mut [Simulation]) -> Results {
     (res, samples)
 }
 
-/// The bound: `wide`'s vector atan2 and sin_cos differ from the C library's in the last
-/// bits; over 20,000 steps of Fig. 15 the state moves by a few 1e-15 (measured: at most
-/// 1.8e-15 m in x, 1.1e-15 in π2, r_m and V_b the same bits). The bound, 1e-12 on every
-/// position, angle and momentum (the run's own scale is 0.1 to 10), leaves three orders of
-/// magnitude for other vehicles and longer runs and is still far below any metric's
-/// resolution.
+/// The bound: the batch evaluates the model's own right-hand side, and only `wide`'s
+/// vector atan2 and sin_cos differ from the C library's, in the last bits; over 20,000
+/// steps of Fig. 15 the state moves by a few 1e-15 (measured: at most 1.8e-15 m in x,
+/// 1.1e-15 in π2). The bound, 1e-13 on every position, angle and momentum (the run's own
+/// scale is 0.1 to 10), leaves fifty times that for other vehicles and longer runs and is
+/// still far below any metric's resolution. r_m and V_b follow the servo and the pump,
+/// which see no trigonometry: they are the same bits.
 fn assert_close(a: &Sample, b: &Sample, what: &str) {
     assert_eq!(a.t_s, b.t_s, "{what}: sample times");
-    let tol = [1e-12, 1e-12, 1e-12, 1e-12, 1e-12, 1e-12, 1e-12, 1e-15];
+    let tol = [1e-13, 1e-13, 1e-13, 1e-13, 1e-13, 1e-13, 0.0, 0.0];
     for (i, tol) in tol.iter().enumerate() {
         let d = (a.state[i] - b.state[i]).abs();
         assert!(
@@ -86,8 +87,8 @@ fn batch_matches_scalar_for_members_with_different_parameters() {
             x.time_outside_envelope_s,
             y.time_outside_envelope_s
         );
-        assert!((x.pitch_min_rad - y.pitch_min_rad).abs() <= 1e-12);
-        assert!((x.pitch_max_rad - y.pitch_max_rad).abs() <= 1e-12);
+        assert!((x.pitch_min_rad - y.pitch_min_rad).abs() <= 1e-13);
+        assert!((x.pitch_max_rad - y.pitch_max_rad).abs() <= 1e-13);
         assert_eq!(ss[i].len(), sb[i].len(), "member {i}: samples");
         for (p, q) in ss[i].iter().zip(&sb[i]) {
             assert_close(p, q, &format!("member {i}"));
