@@ -13,6 +13,7 @@
 //! ```
 #![warn(missing_docs)]
 
+#[cfg(feature = "batch")]
 pub mod batch;
 pub mod columns;
 pub mod integrate;
@@ -21,6 +22,7 @@ pub mod scenario;
 pub mod sitl;
 pub mod sitl_analysis;
 
+#[cfg(feature = "batch")]
 pub use batch::{LANES, can_batch, run_batch};
 pub use integrate::{
     Crossing, DormandPrince54, IntegrationError, Integrator, OdeSystem, Rk4, StopCondition,
