@@ -5,6 +5,7 @@
 
 mod fit;
 mod report;
+mod views;
 mod write;
 
 use std::fs;
