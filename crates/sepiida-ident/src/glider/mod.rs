@@ -23,6 +23,7 @@
 
 #![allow(clippy::too_many_arguments)]
 
+pub mod depth_bins;
 pub mod files;
 mod hydro;
 pub mod model;

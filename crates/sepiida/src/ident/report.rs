@@ -622,60 +622,27 @@ fn fit_csv(r: &Run) -> String {
     s
 }
 
-/// Mean and RMS residual per 1 m depth bin, as a table whose "time" axis is depth.
+/// Mean and RMS residual per 1 m depth bin (`sepiida_ident`'s), as a table whose "time"
+/// axis is depth, in cm/s.
 fn depth_bins(r: &Run) -> Result<TimeTable, Failure> {
-    let mut sums: Vec<[f64; 6]> = Vec::new(); // n, sum, sum² for fitted, then held-out
-    for s in 0..r.model.series_count() {
-        let depth = r.model.depth_m(s);
-        let meas = r.model.measured_w(s);
-        for (i, d) in depth.iter().enumerate() {
-            if !d.is_finite() || *d < 0.0 {
-                continue;
-            }
-            let bin = d.floor() as usize;
-            if bin >= 12_000 {
-                continue;
-            }
-            if sums.len() <= bin {
-                sums.resize(bin + 1, [0.0; 6]);
-            }
-            let res = (r.predictions[s].w_m_s[i] - meas[i]) * 100.0;
-            if r.fit_flags[s][i] {
-                sums[bin][0] += 1.0;
-                sums[bin][1] += res;
-                sums[bin][2] += res * res;
-            }
-            if r.held_out && r.score_flags[s][i] {
-                sums[bin][3] += 1.0;
-                sums[bin][4] += res;
-                sums[bin][5] += res * res;
-            }
-        }
-    }
-    if sums.is_empty() {
-        sums.push([0.0; 6]);
-    }
-    let stat = |n: f64, s: f64, s2: f64| {
-        if n > 0.0 {
-            (s / n, (s2 / n).sqrt())
-        } else {
-            (f64::NAN, f64::NAN)
-        }
+    let held_out = r.held_out.then_some(r.score_flags);
+    let bins = sepiida_ident::glider::depth_bins::depth_bins(
+        r.model,
+        r.predictions,
+        r.fit_flags,
+        held_out,
+    );
+    let mut t = TimeTable::new(bins.iter().map(|b| b.depth_m).collect());
+    let cm_s = |f: fn(&sepiida_ident::glider::depth_bins::DepthBin) -> f64| {
+        bins.iter().map(|b| f(b) * 100.0).collect::<Vec<f64>>()
     };
-    let mut t = TimeTable::new((0..sums.len()).map(|b| b as f64 + 0.5).collect());
-    let mut cols = vec![Vec::new(); 4];
-    for b in &sums {
-        let (m1, r1) = stat(b[0], b[1], b[2]);
-        let (m2, r2) = stat(b[3], b[4], b[5]);
-        for (c, v) in cols.iter_mut().zip([m1, r1, m2, r2]) {
-            c.push(v);
-        }
-    }
-    for (name, values) in ["mean_fitted", "rms_fitted", "mean_held_out", "rms_held_out"]
-        .iter()
-        .zip(cols)
-    {
-        t.push_column(*name, "cm/s", values).run_failed()?;
-    }
+    t.push_column("mean_fitted", "cm/s", cm_s(|b| b.fitted.mean_m_s))
+        .run_failed()?;
+    t.push_column("rms_fitted", "cm/s", cm_s(|b| b.fitted.rms_m_s))
+        .run_failed()?;
+    t.push_column("mean_held_out", "cm/s", cm_s(|b| b.held_out.mean_m_s))
+        .run_failed()?;
+    t.push_column("rms_held_out", "cm/s", cm_s(|b| b.held_out.rms_m_s))
+        .run_failed()?;
     Ok(t)
 }
