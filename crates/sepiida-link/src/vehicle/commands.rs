@@ -1,7 +1,9 @@
 //! Commands (COMMAND_LONG, COMMAND_INT, SET_MODE), answered by COMMAND_ACK.
 
 use super::telemetry::{STREAMS, Stream};
-use super::{COMMAND_REPEAT_S, LastCommand, Request, Sender, TelemetryRates, VehicleLink};
+use super::{
+    COMMAND_REPEAT_S, LastCommand, RepeatKind, Request, Sender, TelemetryRates, VehicleLink,
+};
 use crate::ftp;
 use crate::mapping::{self, GliderMode};
 use mavlink::MessageData;
@@ -44,8 +46,8 @@ impl<P: Copy + PartialEq> VehicleLink<P> {
             // not support is said once per 5 s per command: stock clients repeat their
             // requests (MAVProxy asks for the home position every few seconds).
             if result == MavResult::MAV_RESULT_UNSUPPORTED {
-                let kind = format!("unsupported:{cmd:?}");
-                self.text_limited(rq.now_s, &kind, MavSeverity::MAV_SEVERITY_WARNING, &r, out);
+                let kind = RepeatKind::Unsupported(cmd);
+                self.text_limited(rq.now_s, kind, MavSeverity::MAV_SEVERITY_WARNING, &r, out);
             } else {
                 self.text(MavSeverity::MAV_SEVERITY_ERROR, &r, out);
             }

@@ -14,7 +14,7 @@
 //!   (logs are removed on the vehicle, not over the link).
 
 use super::streams::{Job, JobClass};
-use super::{Request, VehicleLink};
+use super::{RepeatKind, Request, VehicleLink};
 use crate::ftp::{LOG_DIR, VehicleFiles};
 use mavlink::dialects::common::*;
 
@@ -133,7 +133,7 @@ impl<P: Copy + PartialEq> VehicleLink<P> {
         }
         self.text_limited(
             rq.now_s,
-            "log-erase",
+            RepeatKind::LogErase,
             MavSeverity::MAV_SEVERITY_WARNING,
             "logs are not erased over the link: remove them from the vehicle's data folder",
             out,

@@ -13,7 +13,7 @@
 //! key, the writes need a signature like every other write (DENIED otherwise). So a stock
 //! client's `wp list` ends at once with an empty list instead of waiting for an answer.
 
-use super::{Request, Sender, VehicleLink};
+use super::{RepeatKind, Request, Sender, VehicleLink};
 use crate::ftp::MISSION_PATH;
 use mavlink::dialects::common::*;
 
@@ -70,7 +70,7 @@ impl<P: Copy + PartialEq> VehicleLink<P> {
         let result = if mission_type == MavMissionType::MAV_MISSION_TYPE_MISSION {
             self.text_limited(
                 rq.now_s,
-                "mission-clear",
+                RepeatKind::MissionClear,
                 MavSeverity::MAV_SEVERITY_WARNING,
                 &format!(
                     "the loaded mission is kept: it is replaced by uploading {MISSION_PATH} \
@@ -106,7 +106,7 @@ impl<P: Copy + PartialEq> VehicleLink<P> {
     fn files_hint(&mut self, rq: &Request<P>, out: &mut Vec<MavMessage>) {
         self.text_limited(
             rq.now_s,
-            "mission-items",
+            RepeatKind::MissionItems,
             MavSeverity::MAV_SEVERITY_WARNING,
             &format!("no mission items: use MAVLink FTP {MISSION_PATH}"),
             out,

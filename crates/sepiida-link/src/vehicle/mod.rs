@@ -97,10 +97,32 @@ const MAX_REPEAT_KINDS: usize = 16;
 /// vehicle's time) at most this often (s).
 const TIME_REPLY_S: f64 = 1.0;
 
+/// What a repeat-limited text is about: each kind is said at most once per
+/// [`REPEAT_TEXT_S`], however often its cause comes (every cycle, every request).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) enum RepeatKind {
+    /// A device fault, per device.
+    DeviceFault(sepiida_fsw::Device),
+    /// Missed control deadlines.
+    MissedDeadline,
+    /// A key holder's frames refused for their signature time.
+    SignatureTime,
+    /// An unsigned request refused by a vehicle that requires signing.
+    Unsigned,
+    /// A command the vehicle does not support, per command.
+    Unsupported(MavCmd),
+    /// A mission clear, which the vehicle does not do over the link.
+    MissionClear,
+    /// A mission upload as items, which the vehicle takes as a file instead.
+    MissionItems,
+    /// A log erase, which the vehicle does not do over the link.
+    LogErase,
+}
+
 /// A repeat-limited text kind and when it was last sent.
 #[derive(Debug, Clone)]
 struct RepeatText {
-    kind: String,
+    kind: RepeatKind,
     sent_s: f64,
 }
 
@@ -434,7 +456,7 @@ impl<P: Copy + PartialEq> VehicleLink<P> {
     fn text_limited(
         &mut self,
         now_s: f64,
-        kind: &str,
+        kind: RepeatKind,
         severity: MavSeverity,
         text: &str,
         out: &mut Vec<MavMessage>,
@@ -447,7 +469,7 @@ impl<P: Copy + PartialEq> VehicleLink<P> {
                     self.repeat_texts.remove(0);
                 }
                 self.repeat_texts.push(RepeatText {
-                    kind: kind.to_string(),
+                    kind,
                     sent_s: now_s,
                 });
             }
@@ -592,7 +614,7 @@ impl<P: Copy + PartialEq> VehicleLink<P> {
         out.push(mapping::heartbeat(GliderMode::of(fsw.mode())));
         self.text_limited(
             now_s,
-            "signature-time",
+            RepeatKind::SignatureTime,
             MavSeverity::MAV_SEVERITY_WARNING,
             &why,
             out,
@@ -608,7 +630,7 @@ impl<P: Copy + PartialEq> VehicleLink<P> {
         self.count_unsigned();
         self.text_limited(
             now_s,
-            "unsigned",
+            RepeatKind::Unsigned,
             MavSeverity::MAV_SEVERITY_ERROR,
             &format!("signing required: unsigned {what} refused"),
             out,

@@ -2,7 +2,7 @@
 //! VFR_HUD, NAMED_VALUE_FLOAT), STATUSTEXT for the flight software's events, and what
 //! SET_MESSAGE_INTERVAL and REQUEST_MESSAGE change or ask for.
 
-use super::{TelemetryRates, VehicleLink};
+use super::{RepeatKind, TelemetryRates, VehicleLink};
 use crate::mapping::{self, GliderMode};
 use crate::named_values::{self, TelemetryValue};
 use mavlink::MessageData;
@@ -156,14 +156,14 @@ impl<P: Copy + PartialEq> VehicleLink<P> {
             ),
             Event::DeviceFault(d) => self.text_limited(
                 now_s,
-                &format!("fault:{d}"),
+                RepeatKind::DeviceFault(*d),
                 MAV_SEVERITY_ERROR,
                 &format!("device fault: {d}"),
                 out,
             ),
             Event::MissedDeadline(n) => self.text_limited(
                 now_s,
-                "deadline",
+                RepeatKind::MissedDeadline,
                 MAV_SEVERITY_WARNING,
                 &format!(
                     "missed {n} control deadline(s), {} in all",
