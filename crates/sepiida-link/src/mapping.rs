@@ -138,6 +138,18 @@ pub fn is_abort_text(severity: MavSeverity, text: &str) -> bool {
     severity == MavSeverity::MAV_SEVERITY_EMERGENCY || text.starts_with(ABORT_TEXT_PREFIX)
 }
 
+/// The STATUSTEXT a vehicle sends when it has taken an uploaded mission:
+/// `mission NAME loaded (N steps)`. Made and recognised by this pair only, so the ground's
+/// reading cannot drift from the vehicle's wording.
+pub fn mission_loaded_text(name: &str, steps: usize) -> String {
+    format!("mission {name} loaded ({steps} steps)")
+}
+
+/// Whether a STATUSTEXT is [`mission_loaded_text`]'s.
+pub fn is_mission_loaded_text(text: &str) -> bool {
+    text.starts_with("mission ") && text.ends_with(" steps)") && text.contains(" loaded (")
+}
+
 /// A STATUSTEXT severity as people read it (EMERGENCY … DEBUG).
 pub fn severity_name(s: MavSeverity) -> &'static str {
     use MavSeverity::*;
@@ -295,4 +307,23 @@ pub fn value_from_wire(v: f32) -> f64 {
     }
     // Display prints the shortest string that round-trips to the same f32.
     format!("{v}").parse().unwrap_or(v as f64)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_mission_loaded_text_is_recognised_and_others_are_not() {
+        let t = mission_loaded_text("yo-2-8m", 5);
+        assert_eq!(t, "mission yo-2-8m loaded (5 steps)");
+        assert!(is_mission_loaded_text(&t));
+        for other in [
+            "cannot start: no mission loaded (upload /mission.toml)",
+            "mission rejected: step[1].depth_m",
+            "log loaded",
+        ] {
+            assert!(!is_mission_loaded_text(other), "{other}");
+        }
+    }
 }

@@ -114,7 +114,7 @@ impl<P: Copy + PartialEq> VehicleLink<P> {
                 let saved = files.write(path, data);
                 self.text(
                     MavSeverity::MAV_SEVERITY_INFO,
-                    &format!("mission {name} loaded ({steps} steps)"),
+                    &crate::mapping::mission_loaded_text(&name, steps),
                     out,
                 );
                 if let Err(e) = saved {

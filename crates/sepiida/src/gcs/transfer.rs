@@ -46,7 +46,10 @@ pub fn mission_upload(
     match result {
         Ok(()) => {
             // The vehicle names what it loaded ("mission X loaded (N steps)").
-            match texts.iter().find(|t| t.text.contains("loaded")) {
+            match texts
+                .iter()
+                .find(|t| sepiida_link::mapping::is_mission_loaded_text(&t.text))
+            {
                 Some(t) => println!("uploaded {}: {}", file.display(), t.text),
                 None => println!("uploaded {} to {MISSION_PATH}", file.display()),
             }
