@@ -171,10 +171,9 @@ fn killed_writer_with_a_short_flush_interval_loses_less() {
 
 #[test]
 fn killed_writer_on_a_real_file_is_read_from_disk() {
-    let dir = std::env::temp_dir().join(format!("sepiida-log-{}-kill", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join("flight.mcap");
-    let _ = std::fs::remove_file(&path);
+    // Removed when the test ends, passed or failed.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("flight.mcap");
 
     let mut log = FlightLogWriter::create_file(&path, &meta(), WriterOptions::default()).unwrap();
     let estimate = log.channel("estimate").unwrap();
@@ -196,15 +195,13 @@ fn killed_writer_on_a_real_file_is_read_from_disk() {
 
     // A flight log is never overwritten by accident.
     assert!(FlightLogWriter::create_file(&path, &meta(), WriterOptions::default()).is_err());
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
 fn finished_file_log_is_complete_on_disk() {
-    let dir = std::env::temp_dir().join(format!("sepiida-log-{}-finish", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join("flight.mcap");
-    let _ = std::fs::remove_file(&path);
+    // Removed when the test ends, passed or failed.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("flight.mcap");
     let mut log = FlightLogWriter::create_file(&path, &meta(), WriterOptions::default()).unwrap();
     let mode = log.channel("mode").unwrap();
     for cycle in 0..120u64 {
@@ -215,5 +212,4 @@ fn finished_file_log_is_complete_on_disk() {
     let contents = read_log(&std::fs::read(&path).unwrap()).unwrap();
     assert!(contents.is_complete());
     assert_eq!(contents.messages.len(), 120);
-    std::fs::remove_dir_all(&dir).unwrap();
 }

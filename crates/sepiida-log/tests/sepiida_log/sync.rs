@@ -5,10 +5,12 @@ use std::time::{Duration, Instant};
 use sepiida_log::{FlightLogWriter, LogMeta, WriterOptions};
 use serde_json::json;
 
-fn scratch(tag: &str) -> std::path::PathBuf {
-    let p = std::env::temp_dir().join(format!("sepiida-log-{tag}-{}.mcap", std::process::id()));
-    let _ = std::fs::remove_file(&p);
-    p
+/// A log file's path in a scratch folder of its own, removed when the test ends (passed or
+/// failed) with the folder.
+fn scratch(tag: &str) -> (tempfile::TempDir, std::path::PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join(format!("{tag}.mcap"));
+    (dir, path)
 }
 
 /// Wait (up to a minute: a loaded disk is slow) until the sync thread has covered every
@@ -26,7 +28,7 @@ fn wait_until_covered(log: &FlightLogWriter<std::fs::File>) -> u64 {
 
 #[test]
 fn each_closed_chunk_is_synced_when_written_at_the_pace_of_a_flight() {
-    let path = scratch("sync-paced");
+    let (_dir, path) = scratch("sync-paced");
     let options = WriterOptions {
         flush_interval_ns: 50_000_000,
         sync_interval: Some(Duration::from_millis(20)),
@@ -52,12 +54,11 @@ fn each_closed_chunk_is_synced_when_written_at_the_pace_of_a_flight() {
     );
     assert_eq!(log.background_syncs().1, 0, "no sync failed");
     log.finish().unwrap();
-    std::fs::remove_file(&path).unwrap();
 }
 
 #[test]
 fn a_fast_writer_does_not_sync_faster_than_the_interval() {
-    let path = scratch("sync-fast");
+    let (_dir, path) = scratch("sync-fast");
     let options = WriterOptions {
         flush_interval_ns: 1_000_000,
         sync_interval: Some(Duration::from_millis(100)),
@@ -82,12 +83,11 @@ fn a_fast_writer_does_not_sync_faster_than_the_interval() {
         start.elapsed()
     );
     log.finish().unwrap();
-    std::fs::remove_file(&path).unwrap();
 }
 
 #[test]
 fn no_background_syncs_when_turned_off() {
-    let path = scratch("sync-off");
+    let (_dir, path) = scratch("sync-off");
     let options = WriterOptions {
         flush_interval_ns: 0,
         sync_interval: None,
@@ -101,5 +101,4 @@ fn no_background_syncs_when_turned_off() {
     std::thread::sleep(Duration::from_millis(50));
     assert_eq!(log.background_syncs(), (0, 0));
     log.finish().unwrap();
-    std::fs::remove_file(&path).unwrap();
 }
