@@ -23,13 +23,16 @@
 //! A cycle that starts more than one period late is a host overrun: the deadlines it
 //! missed are skipped and counted, never made up by running cycles back to back (a burst
 //! would command the actuators at the wrong rate and hide the lateness). Each overrun is
-//! put down to one of two causes: the loop's own work, when the loop's thread computed
-//! for more than a period (user CPU time) since the last cycle began (that cycle and the
-//! link work after it), which bounded link work must never cause; or the host, which ran
-//! something else while the loop was ready (another process, the kernel's interrupt work, a
-//! virtual machine's steal time) and which no program can rule out. The test is thread CPU
-//! time, not the wall clock, because on a busy machine a preempted cycle looks on the wall
-//! clock exactly like one that did too much ([`super::cpu_clock`] says why user time).
+//! put down to one of two causes: the loop's own work, when the thread CPU time of the
+//! loop's work since the last cycle began (that cycle, and each datagram's handling after
+//! it, each measured on its own) came to more than a period, which bounded link work must
+//! never cause; or the host, which ran something else while the loop was ready (another
+//! process, the kernel's interrupt work, a virtual machine's steal time) and which no
+//! program can rule out. The test is thread CPU time, not the wall clock, because on a busy
+//! machine a preempted cycle looks on the wall clock exactly like one that did too much; and
+//! it counts the work's own stretches only, because the thread's clock also advances
+//! between them (128 ms in one period whose work took 5 ms was seen under a flood on a
+//! loaded machine: [`super::cpu_clock`]).
 //!
 //! With `--sim` the simulated clock advances one period per cycle, so after a skip the
 //! simulation runs behind the wall clock by the skipped periods (the summary counts them);
@@ -43,7 +46,7 @@ use sepiida_fsw::params::Registry;
 use sepiida_fsw::{CycleRecord, Event};
 use sepiida_link::{GliderMode, VehicleLink};
 
-use super::cpu_clock::{thread_cpu_time, thread_user_time};
+use super::cpu_clock::thread_cpu_time;
 use super::data_dir::Storage;
 use super::files::ServedFiles;
 use super::net::{Datagram, MAX_QUEUE_AGE, Net, Peers};
@@ -75,13 +78,16 @@ pub struct LoopReport {
     pub cycles: u64,
     /// Cycles that started more than one period late.
     pub host_overruns: u64,
-    /// Those of them whose lateness the loop's own work caused: its thread computed for more
-    /// than a period (user CPU time) since the cycle before began. The rest are the host's.
+    /// Those of them whose lateness the loop's own work caused: the thread CPU time of the
+    /// cycle before and the link work after it came to more than a period. The rest are the
+    /// host's.
     pub work_overruns: u64,
     /// The loop's own work in one period (the cycle and the link work until the next),
-    /// worst: thread user CPU time, and user and kernel time together.
-    pub work_user_worst: Duration,
+    /// thread CPU time, worst.
     pub work_cpu_worst: Duration,
+    /// The loop thread's whole CPU time in one period (its work, and whatever the kernel
+    /// charged it for between), worst: what a wall-clock-free rule would otherwise blame.
+    pub thread_cpu_worst: Duration,
     /// Deadlines skipped by those cycles.
     pub skipped_deadlines: u64,
     /// Latest start after its deadline (sleep jitter, or an overrun).
@@ -132,6 +138,8 @@ impl LoopReport {
 struct Budget {
     datagrams: usize,
     time: Duration,
+    /// The same work in the loop thread's CPU time.
+    cpu: Duration,
 }
 
 impl Budget {
@@ -159,12 +167,14 @@ impl LinkSide<'_> {
     /// and count the cost in `budget`.
     fn handle<P: FlightTarget>(&mut self, plant: &mut P, d: Datagram, budget: &mut Budget) {
         let t0 = Instant::now();
+        let cpu0 = thread_cpu_time();
         budget.datagrams += 1;
         if t0.saturating_duration_since(d.at) > MAX_QUEUE_AGE {
             // Its sender has asked again by now; answering the backlog of a flood would
             // only keep the flood going after it stopped.
             self.stale += 1;
             budget.time += t0.elapsed();
+            budget.cpu += thread_cpu_time().saturating_sub(cpu0);
             return;
         }
         self.out.clear();
@@ -189,6 +199,7 @@ impl LinkSide<'_> {
         }
         self.stream(plant);
         budget.time += t0.elapsed();
+        budget.cpu += thread_cpu_time().saturating_sub(cpu0);
     }
 
     /// Send what the link's streams have due, each frame to the peer that asked for it.
@@ -255,10 +266,10 @@ pub fn run<P: FlightTarget>(plant: &mut P, w: Wiring<'_>) -> LoopReport {
     let mut budget = Budget::default();
     let mut saved_params: Registry = plant.flight_software().params().clone();
     let mut telemetry: Vec<Vec<u8>> = Vec::with_capacity(64);
-    // The thread's CPU clocks when the last cycle began: what they read at the next one is
-    // the loop's own work in between (waiting for datagrams and sleeping cost next to none).
+    // The thread's CPU clock when the last cycle began, and the CPU time of that cycle's own
+    // work (the link work of the period is counted in `budget.cpu`).
     let mut cpu_mark = thread_cpu_time();
-    let mut user_mark = thread_user_time();
+    let mut cycle_cpu = Duration::ZERO;
 
     loop {
         if end.is_some_and(|e| deadline >= e) {
@@ -288,11 +299,11 @@ pub fn run<P: FlightTarget>(plant: &mut P, w: Wiring<'_>) -> LoopReport {
         }
 
         let started = Instant::now();
-        let (cpu_now, user_now) = (thread_cpu_time(), thread_user_time());
-        let own_work = user_now.saturating_sub(user_mark);
-        r.work_user_worst = r.work_user_worst.max(own_work);
-        r.work_cpu_worst = r.work_cpu_worst.max(cpu_now.saturating_sub(cpu_mark));
-        (cpu_mark, user_mark) = (cpu_now, user_now);
+        let cpu_now = thread_cpu_time();
+        let own_work = cycle_cpu + budget.cpu;
+        r.work_cpu_worst = r.work_cpu_worst.max(own_work);
+        r.thread_cpu_worst = r.thread_cpu_worst.max(cpu_now.saturating_sub(cpu_mark));
+        cpu_mark = cpu_now;
         let late = started.saturating_duration_since(deadline);
         r.worst_start_late = r.worst_start_late.max(late);
         if late > period {
@@ -328,6 +339,7 @@ pub fn run<P: FlightTarget>(plant: &mut P, w: Wiring<'_>) -> LoopReport {
         if budget.exhausted() && side.net.queued() > 0 {
             r.budget_cut_cycles += 1;
         }
+        let cycle_cpu0 = thread_cpu_time();
 
         // A PARAM_SET the link accepted: save the new values (off the loop's thread).
         if plant.flight_software().params() != &saved_params {
@@ -370,6 +382,7 @@ pub fn run<P: FlightTarget>(plant: &mut P, w: Wiring<'_>) -> LoopReport {
         }
 
         let work = started.elapsed();
+        cycle_cpu = thread_cpu_time().saturating_sub(cycle_cpu0);
         r.cycle_total += work;
         r.cycle_worst = r.cycle_worst.max(work);
         r.last = Some(rec);

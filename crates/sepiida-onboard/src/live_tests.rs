@@ -50,6 +50,28 @@ impl Ground {
         }
     }
 
+    /// Listen until the vehicle's HEARTBEAT has been heard (true), or `within` has passed.
+    /// An exchange's answer can come before the first heartbeat (the link answers between
+    /// cycles, telemetry goes out once a second), so what the heartbeat says is read after
+    /// this, never right after an exchange.
+    fn heard_a_heartbeat(&mut self, within: Duration) -> bool {
+        let mut buf = [0u8; 2048];
+        let until = Instant::now() + within;
+        while self.link.view().mode.is_none() && Instant::now() < until {
+            let t = self.start.elapsed().as_secs_f64();
+            if let Some(hb) = self.link.heartbeat_due(t) {
+                let bytes = self.link.encode(t, &hb);
+                self.sock.send_to(&bytes, self.vehicle).unwrap();
+            }
+            match self.sock.recv_from(&mut buf) {
+                Ok((n, _)) => self.link.receive(t, &buf[..n], &mut self.inbox),
+                Err(_) => std::thread::sleep(Duration::from_millis(1)),
+            }
+        }
+        self.inbox.clear();
+        self.link.view().mode.is_some()
+    }
+
     fn run<E: Exchange>(&mut self, ex: &mut E) -> Result<E::Output, GcsError> {
         let mut out = Vec::new();
         let mut buf = [0u8; 2048];
@@ -235,6 +257,7 @@ fn a_restart_at_depth_comes_up_recovering_and_says_so_over_the_link() {
         Retry::default(),
     ));
     assert!(refused.is_err(), "a mission start is refused: {refused:?}");
+    assert!(g.heard_a_heartbeat(Duration::from_secs(10)), "no HEARTBEAT");
     let view = g.link.view();
     assert_eq!(view.mode, Some(sepiida_link::GliderMode::Abort));
     assert_eq!(

@@ -73,7 +73,7 @@ pub fn text(i: &Inputs<'_>) -> String {
     line(
         "host overruns",
         format!(
-            "{} ({} from the loop's own work computing for over a period, {} from the host running something else)",
+            "{} ({} from the loop's own work taking over a period of CPU time, {} from the host running something else)",
             r.host_overruns,
             r.work_overruns,
             r.host_overruns - r.work_overruns
@@ -91,12 +91,13 @@ pub fn text(i: &Inputs<'_>) -> String {
         "cycle time",
         format!(
             "mean {}, worst {} (wall; link work per period worst {}; the loop's own work per \
-             period worst {} of user CPU time, {} with the kernel's time charged to the thread)",
+             period worst {} of thread CPU time, {} with what the kernel charged the thread \
+             between)",
             ms(r.cycle_mean()),
             ms(r.cycle_worst),
             ms(r.link_worst),
-            ms(r.work_user_worst),
-            ms(r.work_cpu_worst)
+            ms(r.work_cpu_worst),
+            ms(r.thread_cpu_worst)
         ),
     );
     line(
