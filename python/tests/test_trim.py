@@ -67,7 +67,7 @@ def test_a_glide_the_vehicle_cannot_fly_comes_back_with_its_shortfalls():
 
 
 def test_an_impossible_request_raises_value_error_with_the_range():
-    with pytest.raises(ValueError, match=r"speed \(m/s\) = 20 is out of range: allowed \(0, 10\] m/s"):
+    with pytest.raises(ValueError, match=r"`speed_m_s` = 20 is not allowed: \(0, 10\] m/s"):
         sepiida.trim(-30.0, 20.0)
     with pytest.raises(ValueError, match="cannot fly level"):
         sepiida.trim(0.0, 0.3)

@@ -80,7 +80,7 @@ use thiserror::Error;
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum HullError {
     /// The message names the field, its value and the allowed range.
-    #[error("`{field}` = {value} is out of range: allowed {allowed}")]
+    #[error("`{field}` = {value} is not allowed: {allowed}")]
     OutOfRange {
         /// Field name.
         field: &'static str,

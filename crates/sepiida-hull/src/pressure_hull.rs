@@ -511,7 +511,7 @@ mod tests {
         .unwrap_err()
         .to_string();
         assert!(
-            e.starts_with("`ovality` = 0.2 is out of range: allowed [0, 0.05]"),
+            e.starts_with("`ovality` = 0.2 is not allowed: [0, 0.05]"),
             "{e}"
         );
         let e = CollapseInputs {
@@ -527,6 +527,6 @@ mod tests {
     #[test]
     fn bad_poisson_ratio_is_refused() {
         let e = Material::new("x", 1e8, 1e10, 0.5).unwrap_err().to_string();
-        assert_eq!(e, "`poisson` = 0.5 is out of range: allowed [0, 0.5)");
+        assert_eq!(e, "`poisson` = 0.5 is not allowed: [0, 0.5)");
     }
 }

@@ -21,6 +21,7 @@
 #![warn(missing_docs)]
 
 pub mod dynamics;
+pub mod hull_design;
 pub mod hydro;
 pub mod trim;
 pub mod validate;

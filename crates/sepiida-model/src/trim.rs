@@ -5,22 +5,17 @@
 //! (the weight the lift and drag carry), a pitch θ = ξ + α, and a movable-mass position r_p1
 //! that zeroes the pitching moment, Munk moment included.
 
+use crate::validate::{End, Invalid, check};
 use crate::vehicle::Vehicle;
 use thiserror::Error;
 
 /// Why no steady glide exists for the request.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum TrimError {
-    /// The request itself is out of range.
-    #[error("{what} = {value} is out of range: allowed {allowed}")]
-    BadRequest {
-        /// Which input.
-        what: &'static str,
-        /// Its value.
-        value: f64,
-        /// The allowed range.
-        allowed: &'static str,
-    },
+    /// The request itself is out of range: its key is `speed_m_s` or `glide_angle_deg`, which a
+    /// caller with other names for them (`--speed`) renames.
+    #[error(transparent)]
+    BadRequest(Invalid),
     /// No angle of attack balances lift and drag on that path.
     #[error(
         "no steady glide at ξ = {glide_angle_deg:.2}°: {reason} (a buoyancy-driven glider cannot fly level; try |ξ| ≥ a few degrees)"
@@ -125,21 +120,18 @@ impl SteadyGlide {
         glide_path_rad: f64,
         speed_m_s: f64,
     ) -> Result<Self, TrimError> {
-        if !(speed_m_s > 0.0 && speed_m_s <= 10.0) {
-            return Err(TrimError::BadRequest {
-                what: "speed (m/s)",
-                value: speed_m_s,
-                allowed: "(0, 10] m/s",
-            });
-        }
+        use End::{Closed, Open};
+        check("speed_m_s", speed_m_s, Open(0.0), Closed(10.0), "m/s")
+            .map_err(TrimError::BadRequest)?;
+        check(
+            "glide_angle_deg",
+            glide_path_rad.to_degrees(),
+            Closed(-90.0),
+            Closed(90.0),
+            "deg",
+        )
+        .map_err(TrimError::BadRequest)?;
         let half_pi = std::f64::consts::FRAC_PI_2;
-        if glide_path_rad.is_nan() || glide_path_rad.abs() > half_pi {
-            return Err(TrimError::BadRequest {
-                what: "glide angle (deg)",
-                value: glide_path_rad.to_degrees(),
-                allowed: "[−90, 90] deg",
-            });
-        }
         let c = &vehicle.hydro;
         let xi = glide_path_rad;
         let (s, co) = xi.sin_cos();

@@ -5,6 +5,7 @@
 //! dynamics. Every key is required: a vehicle whose file silently fell back to a default is a
 //! vehicle nobody described.
 
+use crate::hull_design::{HullDesign, PressureEntry, SurfaceEntry};
 use crate::validate::{End, Invalid, check};
 use serde::Deserialize;
 use thiserror::Error;
@@ -156,6 +157,14 @@ pub struct HullShape {
     pub tail_angle_rad: f64,
 }
 
+impl HullShape {
+    /// The profile's length, nose tip to tail end, offsets cut off (m).
+    pub fn length_m(&self) -> f64 {
+        self.nose_length_m - self.nose_offset_m + self.mid_length_m + self.tail_length_m
+            - self.tail_offset_m
+    }
+}
+
 /// A validated vehicle, in SI units.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Vehicle {
@@ -189,6 +198,9 @@ pub struct Vehicle {
     pub water_density_kg_m3: f64,
     /// Gravity g (m/s²).
     pub gravity_m_s2: f64,
+    /// `[[lifting_surface]]` and `[pressure_hull]`, for the hull tool; the dynamics take
+    /// their results through the added masses and the hydrodynamic coefficients.
+    pub design: HullDesign,
 }
 
 impl Vehicle {
@@ -258,14 +270,11 @@ struct VehicleFile {
     ballast: BallastSection,
     hydrodynamics: HydroSection,
     environment: EnvironmentSection,
-    // Hull design only: `sepiida hull` reads and validates these (sepiida-hull's
-    // vehicle_sections); the dynamics take their results through [added_mass] and
-    // [hydrodynamics]. Accepted here so that a file describing them still loads.
+    // Hull design only (`sepiida hull`), checked here with the rest so that every command
+    // refuses the same file alike (hull_design).
     #[serde(default)]
-    #[allow(dead_code)]
-    lifting_surface: Vec<toml::Table>,
-    #[allow(dead_code)]
-    pressure_hull: Option<toml::Table>,
+    lifting_surface: Vec<SurfaceEntry>,
+    pressure_hull: Option<PressureEntry>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -686,6 +695,25 @@ impl VehicleFile {
             "cm³ (less than the volume of water weighing mass.total_kg)",
         )?;
 
+        let shape = HullShape {
+            nose_length_m: h.nose_length_mm * MM,
+            nose_offset_m: h.nose_offset_mm * MM,
+            mid_length_m: h.mid_length_mm * MM,
+            flange_length_m: h.flange_length_mm * MM,
+            flange_radius_m: h.flange_radius_mm * MM,
+            tail_length_m: h.tail_length_mm * MM,
+            tail_offset_m: h.tail_offset_mm * MM,
+            max_diameter_m: h.max_diameter_mm * MM,
+            nose_exponent: h.nose_exponent,
+            tail_angle_rad: h.tail_angle_deg.to_radians(),
+        };
+        let design = HullDesign::check(
+            self.lifting_surface,
+            self.pressure_hull,
+            shape.length_m(),
+            shape.max_diameter_m,
+        )?;
+
         Ok(Vehicle {
             name: self.vehicle.name,
             mass_total_kg: m.total_kg,
@@ -697,18 +725,7 @@ impl VehicleFile {
             },
             length_m: h.length_m,
             diameter_m: h.diameter_m,
-            hull_shape: HullShape {
-                nose_length_m: h.nose_length_mm * MM,
-                nose_offset_m: h.nose_offset_mm * MM,
-                mid_length_m: h.mid_length_mm * MM,
-                flange_length_m: h.flange_length_mm * MM,
-                flange_radius_m: h.flange_radius_mm * MM,
-                tail_length_m: h.tail_length_mm * MM,
-                tail_offset_m: h.tail_offset_mm * MM,
-                max_diameter_m: h.max_diameter_mm * MM,
-                nose_exponent: h.nose_exponent,
-                tail_angle_rad: h.tail_angle_deg.to_radians(),
-            },
+            hull_shape: shape,
             added_mass_surge_kg: a.m_f1_kg,
             added_mass_heave_kg: a.m_f3_kg,
             added_inertia_pitch_kg_m2: a.j_f2_kg_m2,
@@ -743,6 +760,7 @@ impl VehicleFile {
             },
             water_density_kg_m3: e.water_density_kg_m3,
             gravity_m_s2: e.gravity_m_s2,
+            design,
         })
     }
 }

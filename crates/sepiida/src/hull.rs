@@ -13,8 +13,13 @@ use std::process::ExitCode;
 
 use anyhow::{Context, anyhow};
 use clap::{Args, Subcommand};
-use sepiida_hull::vehicle_sections::{self, PressureHullSpec};
+use sepiida_hull::vehicle_sections::{PressureHullSpec, VehicleSections};
 use sepiida_hull::{Material, MyringHull};
+use sepiida_model::hull_design::{
+    HullMaterial, check_fabrication_factor, check_ovality, check_wall_mm, custom_material,
+    material_by_name,
+};
+use sepiida_model::validate::{self, End, Invalid};
 use sepiida_model::{HullShape, PAPER_VEHICLE_TOML};
 
 use crate::failure::{Classify, Failure};
@@ -120,7 +125,6 @@ pub fn run(args: HullArgs) -> Result<ExitCode, Failure> {
         return fit::run(&f.sweep, f.write.as_deref());
     }
     let (vehicle, origin) = load_vehicle(args.vehicle.as_deref())?;
-    let what = format!("vehicle file {origin}");
     let source_text = match &args.vehicle {
         Some(p) => fs::read_to_string(p)
             .with_context(|| format!("vehicle file {}: cannot read the file", p.display()))
@@ -129,11 +133,9 @@ pub fn run(args: HullArgs) -> Result<ExitCode, Failure> {
     };
     let hull = myring(&vehicle.hull_shape);
     hull.validate()
-        .with_context(|| format!("{what}: [hull]"))
+        .with_context(|| format!("vehicle file {origin}: [hull]"))
         .bad_input()?;
-    let sections = vehicle_sections::parse(&source_text, &hull)
-        .with_context(|| what.clone())
-        .bad_input()?;
+    let sections = VehicleSections::of(&vehicle.design);
     check_positive("--speed", args.speed, "m/s").bad_input()?;
     check_positive("--depth", args.depth, "m").bad_input()?;
     let pressure_from_file = sections.pressure_hull.is_some();
@@ -183,12 +185,9 @@ pub fn run(args: HullArgs) -> Result<ExitCode, Failure> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn check_positive(flag: &str, v: f64, unit: &str) -> anyhow::Result<()> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(anyhow!("{flag} {v} is out of range: allowed (0, ∞) {unit}"))
-    }
+/// A positive option value, in the one form of every invalid input.
+fn check_positive(flag: &str, v: f64, unit: &str) -> Result<f64, Invalid> {
+    validate::check(flag, v, End::Open(0.0), End::Open(f64::INFINITY), unit)
 }
 
 /// The vehicle file's `[hull]` shape as the hull crate's Myring parameters.
@@ -214,15 +213,14 @@ fn pressure_spec(
     args: &HullArgs,
     from_file: Option<PressureHullSpec>,
     hull: &MyringHull,
-) -> anyhow::Result<PressureHullSpec> {
+) -> Result<PressureHullSpec, Invalid> {
     let in_file = from_file.is_some();
     let mut spec = from_file.unwrap_or_else(|| PressureHullSpec::default_choices(hull));
     if let Some(m) = material(args)? {
         spec.material = m;
     }
     if let Some(mm) = args.wall_mm {
-        check_positive("--wall-mm", mm, "mm")?;
-        spec.wall_m = mm * 1e-3;
+        spec.wall_m = check_wall_mm("--wall-mm", mm, hull.diameter_m)? * 1e-3;
         if !in_file {
             spec.nose_cap_thickness_m = spec.wall_m;
             spec.aft_thickness_m = spec.wall_m;
@@ -233,30 +231,34 @@ fn pressure_spec(
         spec.unsupported_length_m = mm * 1e-3;
     }
     if let Some(f0) = args.ovality {
-        spec.collapse.ovality = f0;
+        spec.collapse.ovality = check_ovality("--ovality", f0)?;
     }
     if let Some(a) = args.fabrication_factor {
-        spec.collapse.fabrication_factor = a;
+        spec.collapse.fabrication_factor = check_fabrication_factor("--fabrication-factor", a)?;
     }
-    spec.collapse
-        .validate()
-        .map_err(|e| anyhow!("--ovality/--fabrication-factor or [pressure_hull]: {e}"))?;
     Ok(spec)
 }
 
-fn material(args: &HullArgs) -> anyhow::Result<Option<Material>> {
-    if let (Some(y), Some(e), Some(nu)) = (args.yield_mpa, args.youngs_gpa, args.poisson) {
-        return Material::new("custom material", y * 1e6, e * 1e9, nu)
-            .map(Some)
-            .map_err(|e| anyhow!("--yield-mpa/--youngs-gpa/--poisson: {e}"));
-    }
-    match &args.material {
-        None => Ok(None),
-        Some(name) => Material::by_name(name).map(Some).ok_or_else(|| {
-            anyhow!(
-                "--material `{name}` is not built in (built in: al6061-t6); give \
-                 --yield-mpa, --youngs-gpa and --poisson for another material"
-            )
-        }),
-    }
+fn material(args: &HullArgs) -> Result<Option<Material>, Invalid> {
+    let checked =
+        if let (Some(y), Some(e), Some(nu)) = (args.yield_mpa, args.youngs_gpa, args.poisson) {
+            custom_material(["--yield-mpa", "--youngs-gpa", "--poisson"], y, e, nu)?
+        } else if let Some(name) = &args.material {
+            material_by_name("--material", name)?
+        } else {
+            return Ok(None);
+        };
+    Ok(Some(match checked {
+        HullMaterial::Aluminium6061T6 => Material::aluminium_6061_t6(),
+        HullMaterial::Custom {
+            yield_pa,
+            youngs_pa,
+            poisson,
+        } => Material {
+            name: "custom material".into(),
+            yield_pa,
+            youngs_pa,
+            poisson,
+        },
+    }))
 }

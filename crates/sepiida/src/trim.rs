@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::Args;
-use sepiida_model::{SteadyGlide, Vehicle};
+use sepiida_model::{SteadyGlide, TrimError, Vehicle};
 
 use crate::failure::{Classify, Failure};
 use crate::inputs::{Origin, load_vehicle};
@@ -39,8 +39,19 @@ fn solve(
 ) -> Result<ExitCode, Failure> {
     let (vehicle, origin) = load_vehicle(vehicle)?;
     // The request is the user's: no steady glide for it is a bad argument, not a failed run.
-    let glide =
-        SteadyGlide::solve(&vehicle, glide_angle_deg.to_radians(), speed_m_s).bad_input()?;
+    let glide = SteadyGlide::solve(&vehicle, glide_angle_deg.to_radians(), speed_m_s)
+        .map_err(|e| match e {
+            // The model's keys are the request's; here they are options.
+            TrimError::BadRequest(mut invalid) => {
+                invalid.key = match invalid.key.as_str() {
+                    "speed_m_s" => "--speed".into(),
+                    _ => "--glide-angle".into(),
+                };
+                TrimError::BadRequest(invalid)
+            }
+            other => other,
+        })
+        .bad_input()?;
     print!("{}", report(&vehicle, &origin, &glide));
     // Status 3, not 2, when the vehicle lacks stroke, bladder or envelope for a glide that
     // exists: a script sweeping glides can tell that from a bad request.

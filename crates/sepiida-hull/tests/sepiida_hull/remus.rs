@@ -170,7 +170,10 @@ orientation = "vertical"
 thickness_ratio = 0.12
 "#;
     let h = remus_hull();
-    let read = sepiida_hull::vehicle_sections::parse(text, &h).unwrap();
+    let design =
+        sepiida_model::hull_design::HullDesign::from_toml_str(text, h.length(), h.diameter_m)
+            .unwrap();
+    let read = sepiida_hull::vehicle_sections::VehicleSections::of(&design);
     let body = h.body();
     let cb = BodyProperties::of(&body).centre_of_buoyancy_m;
     let from_file = AddedMass::strip_theory(&body, &read.surfaces, cb, RHO);

@@ -151,12 +151,19 @@ fn steep_glide_needs_more_stroke_than_the_vehicle_has() {
 fn bad_requests_are_refused() {
     let v = Vehicle::from_toml_str(PAPER_VEHICLE_TOML).unwrap();
     let e = SteadyGlide::solve(&v, -0.5, -1.0).unwrap_err();
-    assert!(
-        e.to_string().contains("speed (m/s) = -1 is out of range"),
-        "{e}"
+    assert_eq!(
+        e.to_string(),
+        "`speed_m_s` = -1 is not allowed: (0, 10] m/s"
     );
     let e = SteadyGlide::solve(&v, 2.0, 0.3).unwrap_err();
-    assert!(e.to_string().contains("glide angle (deg)"), "{e}");
+    assert!(
+        e.to_string()
+            .starts_with("`glide_angle_deg` = 114.59155902616465 is not allowed: [-90, 90] deg"),
+        "{e}"
+    );
     let e = SteadyGlide::solve(&v, f64::NAN, 0.3).unwrap_err();
-    assert!(e.to_string().contains("glide angle"), "{e}");
+    assert_eq!(
+        e.to_string(),
+        "`glide_angle_deg` = NaN is not allowed: [-90, 90] deg"
+    );
 }

@@ -235,14 +235,20 @@ fn bad_arguments_are_named() {
     );
     assert_status(&o, 2);
     assert!(
-        stderr(&o).contains("--material `titanium` is not built in"),
+        stderr(&o).contains(
+            "error: `--material` = \"titanium\" is not allowed: one of \"al6061-t6\" (or the \
+             yield strength, Young's modulus and Poisson's ratio of another)\n"
+        ),
         "{}",
         stderr(&o)
     );
     let o = sepiida(&["hull", "--wall-mm", "100", "--no-plots"], dir.path());
     assert_status(&o, 2);
     assert!(
-        stderr(&o).contains("`wall_m` = 0.1 is out of range"),
+        stderr(&o).contains(
+            "error: `--wall-mm` = 100 is not allowed: [0.001, 42] mm (at most half the outer \
+             radius)\n"
+        ),
         "{}",
         stderr(&o)
     );
@@ -419,7 +425,9 @@ fn depth_answers_can_it_go_there_with_every_mode_side_by_side() {
     );
     assert_status(&o, 2);
     assert!(
-        stderr(&o).contains("`ovality` = 0.5 is out of range: allowed [0, 0.05]"),
+        stderr(&o).contains(
+            "error: `--ovality` = 0.5 is not allowed: [0, 0.05] ((D_max − D_min)/D, DNV-ST-F101)\n"
+        ),
         "{}",
         stderr(&o)
     );
@@ -451,55 +459,75 @@ fn a_bare_hull_file_and_a_flat_bulkhead() {
     assert!(!text.contains("tail shell"), "{text}");
 }
 
+/// The commands that read a vehicle file: each must refuse a bad hull-design table with the
+/// same message and status 2, because the model checks the tables, not the hull tool.
+fn every_vehicle_command(vehicle: &str) -> [Vec<&str>; 3] {
+    [
+        vec!["hull", vehicle, "--no-plots", "--out", "h"],
+        vec![
+            "trim",
+            "--glide-angle",
+            "-30",
+            "--speed",
+            "0.3",
+            "--vehicle",
+            vehicle,
+        ],
+        vec![
+            "simulate",
+            FIG15,
+            "--vehicle",
+            vehicle,
+            "--no-plots",
+            "--out",
+            "sim",
+        ],
+    ]
+}
+
+/// Every command refuses `vehicle` with status 2 and `error: vehicle file V: <message>`.
+fn refused_alike(dir: &Scratch, vehicle: &str, message: &str) {
+    for args in every_vehicle_command(vehicle) {
+        let o = sepiida(&args, dir.path());
+        assert_status(&o, 2);
+        let e = stderr(&o);
+        assert!(
+            e.starts_with(&format!("error: vehicle file {vehicle}: {message}\n")),
+            "{args:?}: {e}"
+        );
+    }
+}
+
 #[test]
-fn bad_lifting_surface_and_pressure_hull_values_name_the_file_and_key() {
+fn bad_lifting_surface_and_pressure_hull_values_are_refused_by_every_command() {
     let dir = Scratch::new("bad-wings");
     let bad = edited_vehicle(&dir, "bad.toml", |t| {
         t.replace("span_mm = 163.7", "span_mm = -10.0")
     });
-    let o = sepiida(&["hull", &bad, "--no-plots", "--out", "h"], dir.path());
-    assert_status(&o, 2);
-    let e = stderr(&o);
-    assert!(e.contains("bad.toml"), "{e}");
-    assert!(
-        e.contains("`lifting_surface[0].span_mm` = -10 is out of range: allowed (0, 10000] mm"),
-        "{e}"
+    refused_alike(
+        &dir,
+        &bad,
+        "`lifting_surface[0].span_mm` = -10 is not allowed: (0, 10000] mm",
     );
     let bad = edited_vehicle(&dir, "bad2.toml", |t| {
         t.replace("quarter_chord_mm = 969.0", "quarter_chord_mm = 2000.0")
     });
-    let e = stderr(&sepiida(
-        &["hull", &bad, "--no-plots", "--out", "h"],
-        dir.path(),
-    ));
+    let e = stderr(&sepiida(&every_vehicle_command(&bad)[1], dir.path()));
     assert!(
-        e.contains("`lifting_surface[0].quarter_chord_mm` = 2000 is out of range")
-            && e.contains("the root chord must lie on the hull"),
+        e.contains("`lifting_surface[0].quarter_chord_mm` = 2000 is not allowed: [")
+            && e.contains("(the root chord must lie on the hull, 1067.1 mm long)"),
         "{e}"
     );
     let bad = edited_vehicle(&dir, "bad3.toml", |t| {
         t.replace("nose_cap = \"hemisphere\"", "nose_cap = \"cone\"")
     });
-    let e = stderr(&sepiida(
-        &["hull", &bad, "--no-plots", "--out", "h"],
-        dir.path(),
-    ));
-    assert!(
-        e.contains("`pressure_hull.nose_cap`: `cone` is not allowed"),
-        "{e}"
+    refused_alike(
+        &dir,
+        &bad,
+        "`pressure_hull.nose_cap` = \"cone\" is not allowed: one of \"hemisphere\", \
+         \"flat-clamped\", \"flat-simply-supported\"",
     );
-    // The simulator still loads a file with these sections (it does not use them).
-    let o = sepiida(
-        &[
-            "simulate",
-            FIG15,
-            "--vehicle",
-            PAPER_VEHICLE,
-            "--no-plots",
-            "--out",
-            "sim",
-        ],
-        dir.path(),
-    );
+    // The simulator loads a file with good sections (it does not use them).
+    let o = sepiida(&every_vehicle_command(PAPER_VEHICLE)[2], dir.path());
     assert_status(&o, 0);
 }
