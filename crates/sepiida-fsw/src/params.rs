@@ -6,6 +6,7 @@
 //! was. Persistence is text (TOML) produced and parsed here; the host writes it atomically
 //! (write to a temporary file, then rename), since the flight software does no I/O.
 
+use sepiida_model::validate::Invalid;
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use thiserror::Error;
@@ -43,22 +44,29 @@ pub struct ParamSpec {
 /// Why a parameter set or a parameter file was refused.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum ParamError {
-    /// No parameter has that name.
-    #[error("no parameter named `{0}`")]
-    Unknown(String),
-    /// The value is outside the parameter's bounds or of the wrong kind.
-    #[error("`{name}` = {value} refused: allowed {allowed}")]
-    Refused {
-        /// The parameter.
-        name: String,
-        /// The value asked for.
-        value: f64,
-        /// What is allowed.
-        allowed: String,
-    },
+    /// No parameter has that name, or the value is outside its bounds or of the wrong kind:
+    /// the one form of every invalid input (`sepiida_model::validate`).
+    #[error(transparent)]
+    Invalid(#[from] Invalid),
+    /// A parameter file's refused entries, every one of them, joined by "; ".
+    #[error("{}", join(.0))]
+    Entries(Vec<Invalid>),
     /// A parameter file did not parse.
     #[error("{0}")]
     Parse(String),
+}
+
+fn join(entries: &[Invalid]) -> String {
+    let texts: Vec<String> = entries.iter().map(Invalid::to_string).collect();
+    texts.join("; ")
+}
+
+/// What a name that is no parameter's is told: where the names are.
+pub const KNOWN_NAMES: &str = "a flight-software parameter: see `sepiida params list`";
+
+/// `name` is no parameter's.
+fn unknown(name: &str, value: f64) -> Invalid {
+    Invalid::new(name, value, KNOWN_NAMES)
 }
 
 macro_rules! parameters {
@@ -180,48 +188,31 @@ pub struct Registry {
     values: Params,
 }
 
-/// The allowed values of a parameter, for messages.
-fn allowed(spec: &ParamSpec) -> String {
-    let kind = match spec.kind {
-        ParamKind::Real => "",
-        ParamKind::Integer => " (whole number)",
-        ParamKind::Flag => " (0 or 1)",
-    };
-    format!("[{}, {}] {}{}", spec.min, spec.max, spec.unit, kind)
-        .replace("  ", " ")
-        .trim_end()
-        .to_string()
-}
-
 /// Bounds and kind of one value.
-fn check_value(spec: &ParamSpec, value: f64) -> Result<(), ParamError> {
-    let kind_ok = match spec.kind {
-        ParamKind::Real => true,
-        ParamKind::Integer => value.fract() == 0.0,
-        ParamKind::Flag => value == 0.0 || value == 1.0,
+fn check_value(spec: &ParamSpec, value: f64) -> Result<(), Invalid> {
+    sepiida_model::validate::within(spec.name, value, spec.min, spec.max, spec.unit)?;
+    let whole = match spec.kind {
+        ParamKind::Real => return Ok(()),
+        ParamKind::Integer if value.fract() == 0.0 => return Ok(()),
+        ParamKind::Flag if value == 0.0 || value == 1.0 => return Ok(()),
+        ParamKind::Integer => "whole number",
+        ParamKind::Flag => "0 or 1",
     };
-    if value.is_finite() && kind_ok && value >= spec.min && value <= spec.max {
-        Ok(())
-    } else {
-        Err(ParamError::Refused {
-            name: spec.name.to_string(),
-            value,
-            allowed: allowed(spec),
-        })
-    }
+    let range = format!("[{}, {}] {}", spec.min, spec.max, spec.unit);
+    Err(Invalid::new(spec.name, value, range.trim_end()).because(whole))
 }
 
 /// Rules across parameters: the depth warning comes before the abort.
-fn check_consistency(p: &Params, name: &str, value: f64) -> Result<(), ParamError> {
+fn check_consistency(p: &Params, name: &str, value: f64) -> Result<(), Invalid> {
     if p.depth_warn_m >= p.depth_abort_m {
-        return Err(ParamError::Refused {
-            name: name.to_string(),
-            value,
-            allowed: format!(
-                "DEP_WARN < DEP_ABORT (would be DEP_WARN = {}, DEP_ABORT = {})",
-                p.depth_warn_m, p.depth_abort_m
-            ),
-        });
+        let allowed = if name == "DEP_WARN" {
+            format!("less than DEP_ABORT = {} m", p.depth_abort_m)
+        } else {
+            format!("more than DEP_WARN = {} m", p.depth_warn_m)
+        };
+        return Err(
+            Invalid::new(name, value, allowed).because("the depth warning comes before the abort")
+        );
     }
     Ok(())
 }
@@ -252,7 +243,7 @@ impl Registry {
     /// Set `name` to `value` if it is within bounds and of the right kind; otherwise the
     /// value is unchanged and the error says why.
     pub fn set(&mut self, name: &str, value: f64) -> Result<(), ParamError> {
-        let spec = Self::spec(name).ok_or_else(|| ParamError::Unknown(name.to_string()))?;
+        let spec = Self::spec(name).ok_or_else(|| unknown(name, value))?;
         check_value(spec, value)?;
         let mut next = self.values.clone();
         *next.slot(name).expect("spec and field agree") = value;
@@ -285,10 +276,10 @@ impl Registry {
         let mut errors = Vec::new();
         for (name, value) in &table {
             match Self::spec(name) {
-                None => errors.push(ParamError::Unknown(name.clone()).to_string()),
+                None => errors.push(unknown(name, value.0)),
                 Some(spec) => match check_value(spec, value.0) {
                     Ok(()) => *values.slot(name).expect("spec and field agree") = value.0,
-                    Err(e) => errors.push(e.to_string()),
+                    Err(e) => errors.push(e),
                 },
             }
         }
@@ -297,12 +288,12 @@ impl Registry {
         if errors.is_empty()
             && let Err(e) = check_consistency(&values, "DEP_WARN", values.depth_warn_m)
         {
-            errors.push(e.to_string());
+            errors.push(e);
         }
         if errors.is_empty() {
             Ok(Registry { values })
         } else {
-            Err(ParamError::Parse(errors.join("; ")))
+            Err(ParamError::Entries(errors))
         }
     }
 }
@@ -364,20 +355,23 @@ mod tests {
     fn out_of_range_set_is_refused_and_leaves_the_value() {
         let mut r = Registry::default();
         let e = r.set("PIT_KP", 5.0).unwrap_err();
-        assert_eq!(e.to_string(), "`PIT_KP` = 5 refused: allowed [0, 2] m/rad");
+        assert_eq!(e.to_string(), "`PIT_KP` = 5 is not allowed: [0, 2] m/rad");
         assert_eq!(r.get("PIT_KP"), Some(0.3));
         let e = r.set("LOOP_HZ", 50.5).unwrap_err();
         assert_eq!(
             e.to_string(),
-            "`LOOP_HZ` = 50.5 refused: allowed [10, 200] Hz (whole number)"
+            "`LOOP_HZ` = 50.5 is not allowed: [10, 200] Hz (whole number)"
         );
         let e = r.set("DEP_ABORT", 150.0).unwrap_err();
         assert!(e.to_string().contains("[0.5, 100] m"), "{e}");
         let e = r.set("PIT_KD", f64::NAN).unwrap_err();
-        assert!(e.to_string().starts_with("`PIT_KD` = NaN refused"), "{e}");
+        assert!(
+            e.to_string().starts_with("`PIT_KD` = NaN is not allowed"),
+            "{e}"
+        );
         assert_eq!(
             r.set("NOPE", 1.0).unwrap_err().to_string(),
-            "no parameter named `NOPE`"
+            "`NOPE` = 1 is not allowed: a flight-software parameter: see `sepiida params list`"
         );
     }
 
@@ -385,7 +379,11 @@ mod tests {
     fn warning_depth_must_stay_above_abort_depth() {
         let mut r = Registry::default();
         let e = r.set("DEP_WARN", 70.0).unwrap_err();
-        assert!(e.to_string().contains("DEP_WARN < DEP_ABORT"), "{e}");
+        assert_eq!(
+            e.to_string(),
+            "`DEP_WARN` = 70 is not allowed: less than DEP_ABORT = 60 m (the depth warning \
+             comes before the abort)"
+        );
         r.set("DEP_ABORT", 90.0).unwrap();
         r.set("DEP_WARN", 70.0).unwrap();
     }
@@ -404,12 +402,15 @@ mod tests {
         let e = Registry::from_toml("PIT_KP = 9.0\nWATER_RHO = 1200\nFOO = 1\n")
             .unwrap_err()
             .to_string();
-        assert!(e.contains("`PIT_KP` = 9 refused"), "{e}");
+        assert!(e.contains("`PIT_KP` = 9 is not allowed"), "{e}");
         assert!(
-            e.contains("`WATER_RHO` = 1200 refused: allowed [990, 1050] kg/m³"),
+            e.contains("`WATER_RHO` = 1200 is not allowed: [990, 1050] kg/m³"),
             "{e}"
         );
-        assert!(e.contains("no parameter named `FOO`"), "{e}");
+        assert!(
+            e.contains("`FOO` = 1 is not allowed: a flight-software parameter"),
+            "{e}"
+        );
         let e = Registry::from_toml("PIT_KP = \"high\"")
             .unwrap_err()
             .to_string();
@@ -425,6 +426,10 @@ mod tests {
         let e = Registry::from_toml("DEP_ABORT = 20.0\nDEP_WARN = 30.0\n")
             .unwrap_err()
             .to_string();
-        assert!(e.contains("DEP_WARN < DEP_ABORT"), "{e}");
+        assert_eq!(
+            e,
+            "`DEP_WARN` = 30 is not allowed: less than DEP_ABORT = 20 m (the depth warning \
+             comes before the abort)"
+        );
     }
 }

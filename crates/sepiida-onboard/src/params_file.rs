@@ -187,7 +187,7 @@ mod tests {
         let e = format!("{:#}", load(&bad).unwrap_err());
         assert!(e.contains(&bad.display().to_string()), "{e}");
         assert!(
-            e.contains("`PIT_KP` = 9 refused: allowed [0, 2] m/rad"),
+            e.contains("`PIT_KP` = 9 is not allowed: [0, 2] m/rad"),
             "{e}"
         );
         let _ = fs::remove_dir_all(&dir);

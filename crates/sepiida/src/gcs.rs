@@ -483,7 +483,7 @@ mod tests {
 
     #[test]
     fn a_reason_is_not_repeated() {
-        let r = "`PIT_KP` = 9 refused: allowed [0, 2]";
+        let r = "`PIT_KP` = 9 is not allowed: [0, 2]";
         let texts = [text(MavSeverity::MAV_SEVERITY_ERROR, r)];
         assert_eq!(with_vehicle_texts(Some(r), 9.0, &texts, false), r);
     }

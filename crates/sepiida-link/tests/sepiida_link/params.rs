@@ -146,7 +146,7 @@ fn refused_set_answers_the_unchanged_value_and_a_statustext_reason() {
     });
     assert_eq!(
         text.as_deref(),
-        Some("`PIT_KP` = 5 refused: allowed [0, 2] m/rad")
+        Some("`PIT_KP` = 5 is not allowed: [0, 2] m/rad")
     );
     let value = b.seen.iter().find_map(|m| match m {
         MavMessage::PARAM_VALUE(p) => Some(p.param_value),
@@ -170,7 +170,7 @@ fn refused_set_answers_the_unchanged_value_and_a_statustext_reason() {
         GcsError::ParamRefused {
             name: "LOOP_HZ".into(),
             current: Some(50.0),
-            reason: Some("`LOOP_HZ` = 50.5 refused: allowed [10, 200] Hz (whole number)".into()),
+            reason: Some("`LOOP_HZ` = 50.5 is not allowed: [10, 200] Hz (whole number)".into()),
         }
     );
     // A rule across parameters is a refusal like any other.
@@ -182,7 +182,7 @@ fn refused_set_answers_the_unchanged_value_and_a_statustext_reason() {
             Retry::default(),
         ))
         .unwrap_err();
-    assert!(e.to_string().contains("DEP_WARN < DEP_ABORT"), "{e}");
+    assert!(e.to_string().contains("less than DEP_ABORT"), "{e}");
     // An unknown name has no value to answer with: the reason alone.
     let e = b
         .run(&mut ParamSet::new(target, "NOPE", 1.0, Retry::default()))

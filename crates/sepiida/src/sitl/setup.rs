@@ -9,6 +9,7 @@ use anyhow::{Context, anyhow};
 use sepiida_fsw::Mission;
 use sepiida_fsw::params::Registry;
 use sepiida_model::Vehicle;
+use sepiida_model::validate::{Invalid, quoted};
 
 use crate::failure::{Classify, Failure};
 use sepiida_onboard::params_file;
@@ -22,13 +23,15 @@ pub struct ParamOverride {
 
 /// Clap's parser for `--param`: the shape only; the bounds are the registry's to check.
 pub fn parse_param_set(text: &str) -> Result<ParamOverride, String> {
-    let (name, value) = text
-        .split_once('=')
-        .ok_or_else(|| format!("`{text}` is not NAME=VALUE (e.g. PIT_KP=0.4)"))?;
-    let value: f64 = value
-        .trim()
-        .parse()
-        .map_err(|_| format!("`{text}`: the value `{value}` is not a number"))?;
+    let shape = || {
+        Invalid::new("--param", quoted(text), "NAME=VALUE")
+            .because("e.g. PIT_KP=0.4")
+            .to_string()
+    };
+    let (name, value) = text.split_once('=').ok_or_else(shape)?;
+    let value: f64 = value.trim().parse().map_err(|_| {
+        Invalid::new("--param", quoted(text), "NAME=VALUE with VALUE a number").to_string()
+    })?;
     Ok(ParamOverride {
         name: name.trim().to_string(),
         value,
@@ -60,7 +63,7 @@ pub fn load_params(
     for s in sets {
         registry
             .set(&s.name, s.value)
-            .map_err(|e| anyhow!("--param {}={}: {e}{}", s.name, s.value, case_hint(&s.name)))
+            .map_err(|e| anyhow!("--param: {e}{}", case_hint(&s.name)))
             .bad_input()?;
     }
     if !sets.is_empty() {

@@ -238,16 +238,18 @@ fn an_out_of_range_param_names_the_parameter_and_its_range() {
         &["sitl", &mission("yo-2-8m.toml"), "--param", "PIT_KP=9"],
         &dir,
     );
-    assert!(e.contains("--param PIT_KP=9"), "{e}");
     assert!(
-        e.contains("`PIT_KP` = 9 refused: allowed [0, 2] m/rad"),
+        e.starts_with("error: --param: `PIT_KP` = 9 is not allowed: [0, 2] m/rad\n"),
         "{e}"
     );
     let e = refused(
         &["sitl", &mission("yo-2-8m.toml"), "--param", "PIT_KP"],
         &dir,
     );
-    assert!(e.contains("NAME=VALUE"), "{e}");
+    assert!(
+        e.contains("`--param` = \"PIT_KP\" is not allowed: NAME=VALUE (e.g. PIT_KP=0.4)"),
+        "{e}"
+    );
     assert!(!dir.join("out").exists(), "nothing written for a bad input");
 }
 
@@ -368,7 +370,7 @@ fn a_refused_params_set_leaves_the_file_byte_identical() {
     fs::write(dir.join("p.toml"), text).unwrap();
     let e = refused(&["params", "set", "p.toml", "PIT_KP", "9"], &dir);
     assert!(
-        e.contains("`PIT_KP` = 9 refused: allowed [0, 2] m/rad"),
+        e.contains("`PIT_KP` = 9 is not allowed: [0, 2] m/rad"),
         "{e}"
     );
     assert!(e.contains("unchanged"), "{e}");
@@ -402,10 +404,18 @@ fn params_check_lists_every_refused_entry() {
         e.starts_with("error: parameter file bad.toml: 2 entries refused"),
         "{e}"
     );
-    // A range error names its line; the unknown name has none to give (FOO is line 2, but
-    // the refusal does not quote a key).
-    assert!(e.contains("\n  line 1: `PIT_KP` = 9 refused"), "{e}");
-    assert!(e.contains("\n  no parameter named `FOO`"), "{e}");
+    // Each refused entry names its line.
+    assert!(
+        e.contains("\n  line 1: `PIT_KP` = 9 is not allowed: [0, 2] m/rad\n"),
+        "{e}"
+    );
+    assert!(
+        e.contains(
+            "\n  line 2: `FOO` = 1 is not allowed: a flight-software parameter: see `sepiida \
+             params list`"
+        ),
+        "{e}"
+    );
 }
 
 #[test]
@@ -427,7 +437,13 @@ fn a_parameter_in_lower_case_gets_the_upper_case_name() {
         &["sitl", &mission("yo-2-8m.toml"), "--param", "pit_kp=0.3"],
         &dir,
     );
-    assert!(e.contains("no parameter named `pit_kp`"), "{e}");
+    assert!(
+        e.contains(
+            "error: --param: `pit_kp` = 0.3 is not allowed: a flight-software parameter: see \
+             `sepiida params list`\n"
+        ),
+        "{e}"
+    );
     assert!(
         e.contains("hint: parameter names are upper case: PIT_KP"),
         "{e}"
