@@ -164,12 +164,14 @@ class SweepResult:
     """Rows of a sweep (or of one shard), column by column, one row per member.
 
     The columns are those of the Parquet file ``sepiida sweep`` writes, in its order:
-    ``member``, ``seed``, ``error``, ``end``, ``end_time_s``, ``abort_cause``,
+    ``member``, ``seed``, ``error``, ``invalid_input``, ``end``, ``end_time_s``, ``abort_cause``,
     ``abort_time_s``, ``max_depth_m``, ``time_outside_envelope_s``, then each varied
     parameter by its key, then each metric by its name. Numbers are numpy arrays (``member``
     and ``seed`` uint64, the rest float64, NaN where the file has no value); ``error``,
     ``end`` and ``abort_cause`` are lists of str or None. A failed member has its message in
-    ``error`` and NaN metrics; it never stops the sweep.
+    ``error`` and NaN metrics; it never stops the sweep. ``invalid_input`` (a list of bool or
+    None) says whether that member's input was refused (its values make an invalid vehicle,
+    scenario, mission or parameter) rather than its run failing.
     """
 
     columns: Dict[str, Column]

@@ -35,7 +35,7 @@ fn load_spec(
         }
         (None, Some(text)) => Spec::from_toml_str(
             text,
-            "sweep spec text (spec_toml=)",
+            "text (spec_toml=)",
             base_dir.unwrap_or(Path::new(".")),
         ),
         (Some(_), Some(_)) => {
@@ -51,7 +51,9 @@ fn load_spec(
     };
     spec.map_err(|e| match e {
         sepiida_sweep::SpecError::Read { .. } => Failure::Io(e.to_string()),
-        sepiida_sweep::SpecError::Invalid { .. } => Failure::BadInput(e.to_string()),
+        sepiida_sweep::SpecError::Parse { .. }
+        | sepiida_sweep::SpecError::Base { .. }
+        | sepiida_sweep::SpecError::Invalid(_) => Failure::BadInput(e.to_string()),
     })
 }
 
@@ -71,6 +73,7 @@ struct Columns {
     member: Vec<u64>,
     seed: Vec<u64>,
     error: Vec<Option<String>>,
+    invalid_input: Vec<Option<bool>>,
     end: Vec<Option<String>>,
     end_time_s: Vec<f64>,
     abort_cause: Vec<Option<String>>,
@@ -87,6 +90,7 @@ impl Columns {
             member: vec![],
             seed: vec![],
             error: vec![],
+            invalid_input: vec![],
             end: vec![],
             end_time_s: vec![],
             abort_cause: vec![],
@@ -116,6 +120,7 @@ impl Columns {
             match &r.outcome {
                 Ok(o) => {
                     self.error.push(None);
+                    self.invalid_input.push(None);
                     self.end.push(Some(o.end.clone()));
                     self.end_time_s.push(o.end_time_s);
                     self.abort_cause.push(o.abort_cause.clone());
@@ -128,7 +133,8 @@ impl Columns {
                     }
                 }
                 Err(e) => {
-                    self.error.push(Some(e.clone()));
+                    self.error.push(Some(e.message.clone()));
+                    self.invalid_input.push(Some(e.invalid_input));
                     self.end.push(None);
                     for c in [
                         &mut self.end_time_s,
@@ -152,6 +158,7 @@ impl Columns {
         d.set_item("member", self.member.into_pyarray(py))?;
         d.set_item("seed", self.seed.into_pyarray(py))?;
         d.set_item("error", self.error)?;
+        d.set_item("invalid_input", self.invalid_input)?;
         d.set_item("end", self.end)?;
         d.set_item("end_time_s", self.end_time_s.into_pyarray(py))?;
         d.set_item("abort_cause", self.abort_cause)?;

@@ -36,9 +36,9 @@ def test_rows_and_columns(whole):
     assert len(rows) == rows.members == 12
     assert rows.parameters == ["vehicle.hydrodynamics.k_d0", "vehicle.movable_mass.mass_kg"]
     assert rows.metrics == ["pitch_min_deg", "pitch_max_deg", "final_depth_m"]
-    assert list(rows.columns)[:9] == [
-        "member", "seed", "error", "end", "end_time_s", "abort_cause", "abort_time_s",
-        "max_depth_m", "time_outside_envelope_s",
+    assert list(rows.columns)[:10] == [
+        "member", "seed", "error", "invalid_input", "end", "end_time_s", "abort_cause",
+        "abort_time_s", "max_depth_m", "time_outside_envelope_s",
     ]
     np.testing.assert_array_equal(rows["member"], np.arange(12, dtype=np.uint64))
     assert rows.failed() == []

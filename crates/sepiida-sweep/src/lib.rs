@@ -28,7 +28,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 use rayon::prelude::*;
 
-pub use member::{MemberResult, Outcome, run_member};
+pub use member::{MemberError, MemberResult, Outcome, run_member};
 pub use output::{OutputError, ROW_GROUP, ResultsWriter, SeriesWriter, merge, read_results};
 pub use plan::{Member, Shard, plan, plan_shard};
 pub use spec::{Spec, SpecError};

@@ -2,7 +2,7 @@
 //! metrics as the samples stream past (nothing of the time series is kept).
 
 use sepiida_fsw::Event;
-use sepiida_fsw::params::Registry;
+use sepiida_fsw::params::{ParamError, Registry};
 use sepiida_model::{Vehicle, idx};
 use sepiida_sim::sitl::{Sitl, SitlConfig, SitlEnd};
 use sepiida_sim::{Scenario, Simulation};
@@ -34,6 +34,41 @@ pub struct Outcome {
     pub series: Vec<f64>,
 }
 
+/// Why a member gave no outcome.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MemberError {
+    /// The member's values make an invalid vehicle, scenario, mission or parameter set: the
+    /// sweep asked for an input that is refused (`sepiida sweep` exits 2), not a run that
+    /// failed (an integration error, a panic in the model).
+    pub invalid_input: bool,
+    /// What is wrong, in the one form of an invalid input where it is one.
+    pub message: String,
+}
+
+impl MemberError {
+    /// The member's input is refused.
+    pub fn input(message: impl std::fmt::Display) -> Self {
+        MemberError {
+            invalid_input: true,
+            message: message.to_string(),
+        }
+    }
+
+    /// The member's run failed.
+    pub fn run(message: impl std::fmt::Display) -> Self {
+        MemberError {
+            invalid_input: false,
+            message: message.to_string(),
+        }
+    }
+}
+
+impl std::fmt::Display for MemberError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
 /// One row of the results: a member and what it gave, or why it failed.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MemberResult {
@@ -44,7 +79,7 @@ pub struct MemberResult {
     /// Its parameter values.
     pub values: Vec<f64>,
     /// Metrics, or the error that stopped it.
-    pub outcome: Result<Outcome, String>,
+    pub outcome: Result<Outcome, MemberError>,
 }
 
 /// Run one member. Never panics and never fails as a whole: an invalid combination of
@@ -58,7 +93,7 @@ pub fn run_member(spec: &Spec, member: &Member) -> MemberResult {
                     .map(|s| s.to_string())
                     .or_else(|| panic.downcast_ref::<String>().cloned())
                     .unwrap_or_default();
-                Err(format!("the simulator panicked: {text}"))
+                Err(MemberError::run(format!("the simulator panicked: {text}")))
             });
     MemberResult {
         member: member.index,
@@ -99,7 +134,7 @@ pub fn run_members(spec: &Spec, members: &[Member], reference: &Scenario) -> Vec
 }
 
 fn run_members_inner(spec: &Spec, members: &[Member], reference: &Scenario) -> Vec<MemberResult> {
-    let mut outcomes: Vec<Option<Result<Outcome, String>>> = vec![None; members.len()];
+    let mut outcomes: Vec<Option<Result<Outcome, MemberError>>> = vec![None; members.len()];
     let mut ready: Vec<(usize, Prepared)> = Vec::new();
     for (i, m) in members.iter().enumerate() {
         match prepare(spec, m) {
@@ -125,7 +160,7 @@ fn run_members_inner(spec: &Spec, members: &[Member], reference: &Scenario) -> V
     for ((i, acc), r) in index.into_iter().zip(accs).zip(results) {
         outcomes[i] = Some(
             r.map(|summary| scenario_outcome(&summary, acc))
-                .map_err(|e| format!("integration: {e}")),
+                .map_err(|e| MemberError::run(format!("integration: {e}"))),
         );
     }
     members
@@ -154,14 +189,14 @@ fn scenario_outcome(summary: &sepiida_sim::Summary, mut acc: Accumulator) -> Out
 }
 
 /// A scenario member's simulation, built as [`run_member`] builds it (None: a mission).
-fn prepare(spec: &Spec, member: &Member) -> Result<Option<Prepared>, String> {
+fn prepare(spec: &Spec, member: &Member) -> Result<Option<Prepared>, MemberError> {
     let (vehicle, _, base_doc) = documents(spec, member)?;
     match &spec.base {
         Base::Scenario { doc, .. } => {
             let text =
-                toml::to_string(base_doc.as_ref().unwrap_or(doc)).map_err(|e| e.to_string())?;
-            let scenario =
-                Scenario::from_toml_str(&text, &vehicle).map_err(|e| format!("scenario: {e}"))?;
+                toml::to_string(base_doc.as_ref().unwrap_or(doc)).map_err(MemberError::run)?;
+            let scenario = Scenario::from_toml_str(&text, &vehicle)
+                .map_err(|e| MemberError::input(format!("scenario: {e}")))?;
             let rest_pitch = sepiida_sim::columns::has_rest_pitch(&vehicle);
             Ok(Some(Prepared {
                 sim: Simulation::new(vehicle.clone(), scenario),
@@ -175,7 +210,10 @@ fn prepare(spec: &Spec, member: &Member) -> Result<Option<Prepared>, String> {
 
 /// The member's vehicle, flight-software parameters and edited base document (None: the
 /// base unchanged).
-fn documents(spec: &Spec, member: &Member) -> Result<(Vehicle, Registry, Option<Table>), String> {
+fn documents(
+    spec: &Spec,
+    member: &Member,
+) -> Result<(Vehicle, Registry, Option<Table>), MemberError> {
     // Set the values in copies of the base documents.
     let mut vehicle_doc: Option<Table> = None;
     let mut base_doc: Option<Table> = None;
@@ -196,27 +234,33 @@ fn documents(spec: &Spec, member: &Member) -> Result<(Vehicle, Registry, Option<
                 v,
                 p.integer,
             ),
-            Target::FlightSoftware(name) => params
-                .set(name, v)
-                .map_err(|e| format!("{} = {v}: {e}", p.key))?,
+            Target::FlightSoftware(name) => params.set(name, v).map_err(|e| match e {
+                // Named by the sweep's key (`params.PIT_KP`), as the spec writes it.
+                ParamError::Invalid(mut invalid) => {
+                    invalid.key = p.key.clone();
+                    MemberError::input(invalid)
+                }
+                other => MemberError::input(other),
+            })?,
         }
     }
     let vehicle_text = toml::to_string(vehicle_doc.as_ref().unwrap_or(&spec.vehicle_doc))
-        .map_err(|e| format!("vehicle: {e}"))?;
-    let vehicle = Vehicle::from_toml_str(&vehicle_text).map_err(|e| format!("vehicle: {e}"))?;
+        .map_err(|e| MemberError::run(format!("vehicle: {e}")))?;
+    let vehicle = Vehicle::from_toml_str(&vehicle_text)
+        .map_err(|e| MemberError::input(format!("vehicle: {e}")))?;
     Ok((vehicle, params, base_doc))
 }
 
-fn run_inner(spec: &Spec, member: &Member) -> Result<Outcome, String> {
+fn run_inner(spec: &Spec, member: &Member) -> Result<Outcome, MemberError> {
     let (vehicle, params, base_doc) = documents(spec, member)?;
     let base_text =
-        |doc: &Table| toml::to_string(base_doc.as_ref().unwrap_or(doc)).map_err(|e| e.to_string());
+        |doc: &Table| toml::to_string(base_doc.as_ref().unwrap_or(doc)).map_err(MemberError::run);
 
     let mut acc = Accumulator::new(spec);
     match &spec.base {
         Base::Scenario { doc, .. } => {
             let scenario = Scenario::from_toml_str(&base_text(doc)?, &vehicle)
-                .map_err(|e| format!("scenario: {e}"))?;
+                .map_err(|e| MemberError::input(format!("scenario: {e}")))?;
             let rest_pitch = sepiida_sim::columns::has_rest_pitch(&vehicle);
             let mut row = Vec::with_capacity(spec.columns.len());
             let mut sim = Simulation::new(vehicle.clone(), scenario);
@@ -228,7 +272,7 @@ fn run_inner(spec: &Spec, member: &Member) -> Result<Outcome, String> {
                         acc.push(&row, s.state[idx::Z]);
                     },
                 )
-                .map_err(|e| format!("integration: {e}"))?;
+                .map_err(|e| MemberError::run(format!("integration: {e}")))?;
             Ok(Outcome {
                 end: summary.stop.to_string(),
                 end_time_s: summary.duration_s,
@@ -247,7 +291,7 @@ fn run_inner(spec: &Spec, member: &Member) -> Result<Outcome, String> {
         } => {
             let mission =
                 sepiida_fsw::Mission::from_toml_str(&base_text(doc)?, &vehicle, params.values())
-                    .map_err(|e| format!("mission: {e}"))?;
+                    .map_err(|e| MemberError::input(format!("mission: {e}")))?;
             // The envelope rule of the plant's own loads, applied to the true state once a
             // control cycle (the scenario members count it at every integrator step).
             let hydro = vehicle.hydro;
@@ -288,7 +332,7 @@ fn run_inner(spec: &Spec, member: &Member) -> Result<Outcome, String> {
                         }
                     }
                 })
-                .map_err(|e| format!("integration: {e}"))?;
+                .map_err(|e| MemberError::run(format!("integration: {e}")))?;
             let end = match end {
                 SitlEnd::Complete => "complete".to_string(),
                 SitlEnd::AbortedAndSurfaced(_) => "aborted and surfaced".to_string(),

@@ -7,15 +7,17 @@ use std::fs::File;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use arrow_array::builder::{Float64Builder, StringBuilder, UInt64Builder};
-use arrow_array::{Array, ArrayRef, Float64Array, RecordBatch, StringArray, UInt64Array};
+use arrow_array::builder::{BooleanBuilder, Float64Builder, StringBuilder, UInt64Builder};
+use arrow_array::{
+    Array, ArrayRef, BooleanArray, Float64Array, RecordBatch, StringArray, UInt64Array,
+};
 use arrow_schema::{DataType, Field, Schema, SchemaRef};
 use parquet::arrow::ArrowWriter;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use parquet::file::metadata::KeyValue;
 use parquet::file::properties::WriterProperties;
 
-use crate::member::{MemberResult, Outcome};
+use crate::member::{MemberError, MemberResult, Outcome};
 use crate::plan::Shard;
 use crate::spec::Spec;
 
@@ -23,10 +25,11 @@ use crate::spec::Spec;
 pub const ROW_GROUP: usize = 1024;
 
 /// The columns every results file has, before the parameters and the metrics.
-pub const FIXED_COLUMNS: [&str; 10] = [
+pub const FIXED_COLUMNS: [&str; 11] = [
     "member",
     "seed",
     "error",
+    "invalid_input",
     "end",
     "end_time_s",
     "abort_cause",
@@ -69,6 +72,8 @@ pub fn schema(spec: &Spec) -> SchemaRef {
         Field::new("member", DataType::UInt64, false),
         Field::new("seed", DataType::UInt64, false),
         Field::new("error", DataType::Utf8, true),
+        // With an error: true when the member's input is refused, false for a failed run.
+        Field::new("invalid_input", DataType::Boolean, true),
         Field::new("end", DataType::Utf8, true),
         Field::new("end_time_s", DataType::Float64, true),
         Field::new("abort_cause", DataType::Utf8, true),
@@ -91,6 +96,7 @@ pub fn to_batch(spec: &Spec, rows: &[MemberResult]) -> RecordBatch {
     let mut member = UInt64Builder::with_capacity(n);
     let mut seed = UInt64Builder::with_capacity(n);
     let mut error = StringBuilder::new();
+    let mut invalid_input = BooleanBuilder::with_capacity(n);
     let mut end = StringBuilder::new();
     let mut end_time = Float64Builder::with_capacity(n);
     let mut abort_cause = StringBuilder::new();
@@ -116,6 +122,7 @@ pub fn to_batch(spec: &Spec, rows: &[MemberResult]) -> RecordBatch {
         match &r.outcome {
             Ok(o) => {
                 error.append_null();
+                invalid_input.append_null();
                 end.append_value(&o.end);
                 end_time.append_value(o.end_time_s);
                 abort_cause.append_option(o.abort_cause.as_deref());
@@ -127,7 +134,8 @@ pub fn to_batch(spec: &Spec, rows: &[MemberResult]) -> RecordBatch {
                 }
             }
             Err(e) => {
-                error.append_value(e);
+                error.append_value(&e.message);
+                invalid_input.append_value(e.invalid_input);
                 end.append_null();
                 end_time.append_null();
                 abort_cause.append_null();
@@ -144,6 +152,7 @@ pub fn to_batch(spec: &Spec, rows: &[MemberResult]) -> RecordBatch {
         Arc::new(member.finish()),
         Arc::new(seed.finish()),
         Arc::new(error.finish()),
+        Arc::new(invalid_input.finish()),
         Arc::new(end.finish()),
         Arc::new(end_time.finish()),
         Arc::new(abort_cause.finish()),
@@ -293,14 +302,22 @@ fn decode(spec: &Spec, b: &RecordBatch, out: &mut Vec<MemberResult>) {
     };
     let opt_f = |a: &Float64Array, r: usize| (!a.is_null(r)).then(|| a.value(r));
     let opt_s = |a: &StringArray, r: usize| (!a.is_null(r)).then(|| a.value(r).to_string());
-    let (member, seed, error, end) = (u(0), u(1), s(2), s(3));
-    let (end_time, abort_cause, abort_time, max_depth, outside) = (f(4), s(5), f(6), f(7), f(8));
+    let invalid_input = b
+        .column(3)
+        .as_any()
+        .downcast_ref::<BooleanArray>()
+        .expect("schema");
+    let (member, seed, error, end) = (u(0), u(1), s(2), s(4));
+    let (end_time, abort_cause, abort_time, max_depth, outside) = (f(5), s(6), f(7), f(8), f(9));
     let np = spec.parameters.len();
-    let params: Vec<&Float64Array> = (0..np).map(|i| f(9 + i)).collect();
-    let metrics: Vec<&Float64Array> = (0..spec.metrics.len()).map(|i| f(9 + np + i)).collect();
+    let params: Vec<&Float64Array> = (0..np).map(|i| f(10 + i)).collect();
+    let metrics: Vec<&Float64Array> = (0..spec.metrics.len()).map(|i| f(10 + np + i)).collect();
     for r in 0..b.num_rows() {
         let outcome = match opt_s(error, r) {
-            Some(e) => Err(e),
+            Some(message) => Err(MemberError {
+                invalid_input: !invalid_input.is_null(r) && invalid_input.value(r),
+                message,
+            }),
             None => Ok(Outcome {
                 end: end.value(r).to_string(),
                 end_time_s: end_time.value(r),

@@ -1,36 +1,61 @@
 //! The sweep spec: a TOML file naming the base run, the parameters to vary and how, and
 //! the metrics to keep. Everything is checked here, once, so that a typo costs nothing: every
-//! error names the spec file, the field and what is allowed.
+//! error names the spec file, the field and what is allowed, in the one form of an invalid
+//! input (`sepiida_model::validate`).
+//!
+//! The spec as written is [`file`]; a parameter's values and distribution are checked in
+//! [`values`], its key path in [`keys`]; this file holds the checked types and the order of
+//! the checks.
+
+mod file;
+mod keys;
+mod values;
 
 use std::path::{Path, PathBuf};
 
 use sepiida_fsw::params::Registry;
+use sepiida_model::validate::{End, Invalid, check, quoted};
 use sepiida_model::{PAPER_VEHICLE_TOML, Vehicle};
 use sepiida_sim::{Scenario, paper_scenarios};
-use serde::Deserialize;
-use toml::{Table, Value};
+use toml::Table;
 
-/// A spec that cannot be used, with the file, the field and what is allowed.
+use file::SpecFile;
+pub(crate) use keys::set_number;
+
+/// A spec that cannot be used. Every variant names the spec (`sweep spec PATH`).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SpecError {
     /// The file could not be read.
-    #[error("{file}: cannot read the file: {message}")]
+    #[error("sweep spec {file}: cannot read the file: {message}")]
     Read {
         /// The file.
         file: String,
         /// Why.
         message: String,
     },
-    /// A field is missing, of the wrong type or out of range.
-    #[error("{file}: {field}: {message}")]
-    Invalid {
-        /// The spec file (or the base file the field points into).
+    /// Not TOML, or a table or key missing, unknown or of the wrong type: the parser's
+    /// message, with the line.
+    #[error("sweep spec {file}: {message}")]
+    Parse {
+        /// The spec file.
         file: String,
-        /// The field, e.g. `parameter[1].sd`.
-        field: String,
-        /// What is wrong and what is allowed.
+        /// The parser's message.
         message: String,
     },
+    /// A base file the spec names (vehicle, scenario, mission, parameters) cannot be read or
+    /// is refused: its own message, after the spec and that file.
+    #[error("sweep spec {file}: {base}: {message}")]
+    Base {
+        /// The spec file.
+        file: String,
+        /// The base file, e.g. `vehicle file ./rogue.toml`.
+        base: String,
+        /// Its error.
+        message: String,
+    },
+    /// A value of the spec that is not allowed, its where the spec file.
+    #[error(transparent)]
+    Invalid(Invalid),
 }
 
 /// How the members' parameter values are chosen.
@@ -219,67 +244,6 @@ pub const SITL_COLUMNS: [&str; 10] = [
 /// Most members one sweep may have (a guard against a grid that would never end).
 pub const MAX_MEMBERS: u64 = 100_000_000;
 
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct SpecFile {
-    sweep: SweepSection,
-    #[serde(default, rename = "parameter")]
-    parameters: Vec<ParameterSection>,
-    #[serde(default, rename = "metric")]
-    metrics: Vec<MetricSection>,
-    series: Option<SeriesSection>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct SeriesSection {
-    every_s: f64,
-    columns: Vec<String>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct SweepSection {
-    name: String,
-    method: String,
-    #[serde(default = "default_seed")]
-    seed: u64,
-    members: Option<u64>,
-    vehicle: Option<String>,
-    scenario: Option<String>,
-    mission: Option<String>,
-    params: Option<String>,
-    max_duration_s: Option<f64>,
-}
-
-fn default_seed() -> u64 {
-    1
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct ParameterSection {
-    key: String,
-    distribution: Option<String>,
-    values: Option<Vec<f64>>,
-    min: Option<f64>,
-    max: Option<f64>,
-    count: Option<u64>,
-    mean: Option<f64>,
-    sd: Option<f64>,
-    median: Option<f64>,
-    sigma: Option<f64>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct MetricSection {
-    name: String,
-    kind: String,
-    column: String,
-    reference: Option<String>,
-}
-
 impl Spec {
     /// Read and check the spec file at `path`; relative paths in it are relative to its
     /// folder.
@@ -293,18 +257,20 @@ impl Spec {
         Self::from_toml_str(&text, &origin, dir)
     }
 
-    /// Check a spec's text. `origin` names it in messages; relative paths in it are taken
-    /// from `base_dir`. Base files may also be built-in names: no `vehicle` is the paper
-    /// vehicle, and `scenario = "fig15-pwm-staircase"` the built-in paper scenario.
+    /// Check a spec's text. `origin` names it in messages (`sweep spec ORIGIN`); relative
+    /// paths in it are taken from `base_dir`. Base files may also be built-in names: no
+    /// `vehicle` is the paper vehicle, and `scenario = "fig15-pwm-staircase"` the built-in
+    /// paper scenario.
     pub fn from_toml_str(text: &str, origin: &str, base_dir: &Path) -> Result<Self, SpecError> {
-        let bad = |field: &str, message: String| SpecError::Invalid {
+        let at = format!("sweep spec {origin}");
+        let bad = |e: Invalid| SpecError::Invalid(e.at(&at));
+        let base_err = |base: &str, e: &dyn std::fmt::Display| SpecError::Base {
             file: origin.to_string(),
-            field: field.to_string(),
-            message,
+            base: base.to_string(),
+            message: e.to_string().trim_end().to_string(),
         };
-        let file: SpecFile = toml::from_str(text).map_err(|e| SpecError::Invalid {
+        let file: SpecFile = toml::from_str(text).map_err(|e| SpecError::Parse {
             file: origin.to_string(),
-            field: "(syntax)".into(),
             message: e.to_string().trim_end().to_string(),
         })?;
         let s = &file.sweep;
@@ -314,61 +280,58 @@ impl Spec {
                 .chars()
                 .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
         {
-            return Err(bad(
+            return Err(bad(Invalid::new(
                 "sweep.name",
-                format!(
-                    "{:?}: allowed are letters, digits, '-' and '_' (not empty)",
-                    s.name
-                ),
-            ));
+                quoted(&s.name),
+                "letters, digits, '-' and '_', not empty",
+            )));
         }
         let method = match s.method.as_str() {
             "grid" => Method::Grid,
             "monte-carlo" => Method::MonteCarlo,
             "latin-hypercube" => Method::LatinHypercube,
             other => {
-                return Err(bad(
+                return Err(bad(Invalid::one_of(
                     "sweep.method",
-                    format!(
-                        "{other:?}: allowed are \"grid\", \"monte-carlo\", \"latin-hypercube\""
-                    ),
-                ));
+                    other,
+                    &["grid", "monte-carlo", "latin-hypercube"],
+                )));
             }
         };
 
         // The base documents.
-        let read_base = |field: &str, rel: &str| -> Result<(String, String), SpecError> {
+        let read_base = |what: &str, rel: &str| -> Result<(String, String), SpecError> {
             let path: PathBuf = base_dir.join(rel);
+            let named = format!("{what} {}", path.display());
             std::fs::read_to_string(&path)
-                .map(|t| (t, path.display().to_string()))
-                .map_err(|e| bad(field, format!("cannot read {}: {e}", path.display())))
+                .map(|t| (t, named.clone()))
+                .map_err(|e| base_err(&named, &format!("cannot read the file: {e}")))
         };
         let (vehicle_text, vehicle_origin) = match &s.vehicle {
             None => (
                 PAPER_VEHICLE_TOML.to_string(),
                 "built-in vehicles/sepiida.toml".to_string(),
             ),
-            Some(rel) => read_base("sweep.vehicle", rel)?,
+            Some(rel) => read_base("vehicle file", rel)?,
         };
-        let vehicle = Vehicle::from_toml_str(&vehicle_text)
-            .map_err(|e| bad("sweep.vehicle", format!("{vehicle_origin}: {e}")))?;
-        let vehicle_doc = parse_doc(&vehicle_text, &vehicle_origin, "sweep.vehicle", origin)?;
+        let vehicle =
+            Vehicle::from_toml_str(&vehicle_text).map_err(|e| base_err(&vehicle_origin, &e))?;
+        let vehicle_doc = parse_doc(&vehicle_text, &vehicle_origin, origin)?;
 
         let mut params = Registry::default();
         if let Some(rel) = &s.params {
-            let (t, o) = read_base("sweep.params", rel)?;
-            params =
-                Registry::from_toml(&t).map_err(|e| bad("sweep.params", format!("{o}: {e}")))?;
+            let (t, o) = read_base("parameter file", rel)?;
+            params = Registry::from_toml(&t).map_err(|e| base_err(&o, &e))?;
         }
 
         let base = match (&s.scenario, &s.mission) {
             (Some(_), Some(_)) | (None, None) => {
-                return Err(bad(
+                return Err(bad(Invalid::new(
                     "sweep.scenario",
-                    "give exactly one of sweep.scenario (an open-loop run) and sweep.mission \
-                     (the flight software in SITL)"
-                        .into(),
-                ));
+                    s.scenario.as_deref().map_or("nothing".into(), quoted),
+                    "exactly one of sweep.scenario and sweep.mission",
+                )
+                .because("an open-loop run, or the flight software in SITL")));
             }
             (Some(name), None) => {
                 let builtin = paper_scenarios::ALL
@@ -379,35 +342,38 @@ impl Spec {
                     Some((f, t)) if !path.is_file() => {
                         (t.to_string(), format!("built-in scenarios/paper/{f}"))
                     }
-                    _ => read_base("sweep.scenario", name)?,
+                    _ => read_base("scenario file", name)?,
                 };
-                Scenario::from_toml_str(&text, &vehicle)
-                    .map_err(|e| bad("sweep.scenario", format!("{sorigin}: {e}")))?;
-                if s.max_duration_s.is_some() {
-                    return Err(bad(
+                Scenario::from_toml_str(&text, &vehicle).map_err(|e| base_err(&sorigin, &e))?;
+                if let Some(d) = s.max_duration_s {
+                    return Err(bad(Invalid::new(
                         "sweep.max_duration_s",
-                        "only for a mission; a scenario has its own duration_s".into(),
-                    ));
+                        d,
+                        "absent with sweep.scenario",
+                    )
+                    .because("a scenario has its own duration_s")));
                 }
                 Base::Scenario {
-                    doc: parse_doc(&text, &sorigin, "sweep.scenario", origin)?,
+                    doc: parse_doc(&text, &sorigin, origin)?,
                     origin: sorigin,
                 }
             }
             (None, Some(rel)) => {
-                let (text, morigin) = read_base("sweep.mission", rel)?;
+                let (text, morigin) = read_base("mission file", rel)?;
                 sepiida_fsw::Mission::from_toml_str(&text, &vehicle, params.values())
-                    .map_err(|e| bad("sweep.mission", format!("{morigin}: {e}")))?;
-                if let Some(d) = s.max_duration_s
-                    && !(d.is_finite() && d > 0.0)
-                {
-                    return Err(bad(
+                    .map_err(|e| base_err(&morigin, &e))?;
+                if let Some(d) = s.max_duration_s {
+                    check(
                         "sweep.max_duration_s",
-                        format!("{d}: allowed is a time > 0 s"),
-                    ));
+                        d,
+                        End::Open(0.0),
+                        End::Open(f64::INFINITY),
+                        "s",
+                    )
+                    .map_err(bad)?;
                 }
                 Base::Mission {
-                    doc: parse_doc(&text, &morigin, "sweep.mission", origin)?,
+                    doc: parse_doc(&text, &morigin, origin)?,
                     origin: morigin,
                     max_duration_s: s.max_duration_s,
                 }
@@ -418,10 +384,14 @@ impl Spec {
         for (i, p) in file.parameters.iter().enumerate() {
             let f = |name: &str| format!("parameter[{i}].{name}");
             if parameters.iter().any(|q: &Parameter| q.key == p.key) {
-                return Err(bad(&f("key"), format!("{:?} is varied twice", p.key)));
+                return Err(bad(Invalid::new(
+                    f("key"),
+                    quoted(&p.key),
+                    "a key no other [[parameter]] varies",
+                )));
             }
             let (target, integer) =
-                resolve_key(&p.key, &vehicle_doc, &base).map_err(|m| bad(&f("key"), m))?;
+                keys::resolve_key(&f("key"), &p.key, &vehicle_doc, &base).map_err(bad)?;
             let mut param = Parameter {
                 key: p.key.clone(),
                 target,
@@ -430,59 +400,55 @@ impl Spec {
                 distribution: None,
             };
             match method {
-                Method::Grid => {
-                    param.values = grid_values(p).map_err(|(field, m)| bad(&f(field), m))?;
-                }
+                Method::Grid => param.values = values::grid_values(p, &f).map_err(bad)?,
                 Method::MonteCarlo | Method::LatinHypercube => {
-                    param.distribution =
-                        Some(distribution(p).map_err(|(field, m)| bad(&f(field), m))?);
+                    param.distribution = Some(values::distribution(p, &f).map_err(bad)?);
                 }
             }
             parameters.push(param);
         }
         if parameters.is_empty() {
-            return Err(bad(
+            return Err(bad(Invalid::new(
                 "parameter",
-                "no [[parameter]]: a sweep varies at least one key".into(),
-            ));
+                "[]",
+                "at least one [[parameter]]",
+            )
+            .because("a sweep varies at least one key")));
         }
 
         let members = match method {
             Method::Grid => {
-                if s.members.is_some() {
-                    return Err(bad(
+                if let Some(n) = s.members {
+                    return Err(bad(Invalid::new(
                         "sweep.members",
-                        "a grid has as many members as combinations of its values; leave \
-                         members out"
-                            .into(),
-                    ));
+                        n,
+                        "absent for method = \"grid\"",
+                    )
+                    .because("a grid has as many members as combinations of its values")));
                 }
-                parameters
+                let combinations = parameters
                     .iter()
-                    .try_fold(1u64, |n, p| n.checked_mul(p.values.len() as u64))
-                    .filter(|n| *n <= MAX_MEMBERS)
-                    .ok_or_else(|| {
-                        bad(
-                            "parameter",
-                            format!("the grid has more than {MAX_MEMBERS} combinations"),
-                        )
-                    })?
+                    .fold(1u128, |n, p| n.saturating_mul(p.values.len() as u128));
+                if combinations > u128::from(MAX_MEMBERS) {
+                    return Err(bad(Invalid::new(
+                        "parameter",
+                        format!("a grid of {combinations} combinations"),
+                        format!("at most {MAX_MEMBERS} combinations"),
+                    )));
+                }
+                combinations as u64
             }
-            _ => match s.members {
-                Some(n) if (1..=MAX_MEMBERS).contains(&n) => n,
-                Some(n) => {
-                    return Err(bad(
-                        "sweep.members",
-                        format!("{n}: allowed is 1 to {MAX_MEMBERS}"),
-                    ));
+            _ => {
+                let allowed = format!("[1, {MAX_MEMBERS}]");
+                match s.members {
+                    Some(n) if (1..=MAX_MEMBERS).contains(&n) => n,
+                    Some(n) => return Err(bad(Invalid::new("sweep.members", n, allowed))),
+                    None => {
+                        return Err(bad(Invalid::new("sweep.members", "nothing", allowed)
+                            .because("how many members to draw")));
+                    }
                 }
-                None => {
-                    return Err(bad(
-                        "sweep.members",
-                        "missing: how many members to draw (1 to 100000000)".into(),
-                    ));
-                }
-            },
+            }
         };
 
         let columns: Vec<String> = match &base {
@@ -491,6 +457,12 @@ impl Spec {
                 .map(|c| c.header.to_string())
                 .collect(),
             Base::Mission { .. } => SITL_COLUMNS.iter().map(|c| c.to_string()).collect(),
+        };
+        let column_of = |key: String, name: &str| {
+            columns
+                .iter()
+                .position(|c| c == name)
+                .ok_or_else(|| bad(Invalid::one_of(key, name, &columns)))
         };
         let mut metrics = Vec::new();
         for (i, m) in file.metrics.iter().enumerate() {
@@ -501,19 +473,21 @@ impl Spec {
                 .all(|c| c.is_ascii_alphanumeric() || c == '_')
                 || m.name.is_empty()
             {
-                return Err(bad(
-                    &f("name"),
-                    format!("{:?}: allowed are letters, digits and '_'", m.name),
-                ));
+                return Err(bad(Invalid::new(
+                    f("name"),
+                    quoted(&m.name),
+                    "letters, digits and '_', not empty",
+                )));
             }
             if crate::output::FIXED_COLUMNS.contains(&m.name.as_str())
                 || parameters.iter().any(|p| p.key == m.name)
                 || metrics.iter().any(|q: &Metric| q.name == m.name)
             {
-                return Err(bad(
-                    &f("name"),
-                    format!("{:?} is already a column of the results", m.name),
-                ));
+                return Err(bad(Invalid::new(
+                    f("name"),
+                    quoted(&m.name),
+                    "a name that is not yet a column of the results",
+                )));
             }
             let kind = match m.kind.as_str() {
                 "final" => MetricKind::Final,
@@ -522,37 +496,26 @@ impl Spec {
                 "mean" => MetricKind::Mean,
                 "rms-error" => MetricKind::RmsError,
                 other => {
-                    return Err(bad(
-                        &f("kind"),
-                        format!(
-                            "{other:?}: allowed are \"final\", \"min\", \"max\", \"mean\", \
-                             \"rms-error\""
-                        ),
-                    ));
+                    return Err(bad(Invalid::one_of(
+                        f("kind"),
+                        other,
+                        &["final", "min", "max", "mean", "rms-error"],
+                    )));
                 }
             };
-            let find = |field: &str, name: &str| {
-                columns.iter().position(|c| c == name).ok_or_else(|| {
-                    bad(
-                        &f(field),
-                        format!(
-                            "{name:?} is not a column; allowed are {}",
-                            columns.join(", ")
-                        ),
-                    )
-                })
-            };
-            let column = find("column", &m.column)?;
+            let column = column_of(f("column"), &m.column)?;
             let reference = match (kind, &m.reference) {
-                (MetricKind::RmsError, Some(r)) => Some(find("reference", r)?),
+                (MetricKind::RmsError, Some(r)) => Some(column_of(f("reference"), r)?),
                 (MetricKind::RmsError, None) => {
-                    return Err(bad(
-                        &f("reference"),
-                        "missing: rms-error needs the column it tracks".into(),
-                    ));
+                    return Err(bad(Invalid::new(f("reference"), "nothing", "a column")
+                        .because("rms-error needs the column it tracks")));
                 }
-                (_, Some(_)) => {
-                    return Err(bad(&f("reference"), "only for kind = \"rms-error\"".into()));
+                (_, Some(r)) => {
+                    return Err(bad(Invalid::new(
+                        f("reference"),
+                        quoted(r),
+                        "absent unless kind = \"rms-error\"",
+                    )));
                 }
                 (_, None) => None,
             };
@@ -567,29 +530,25 @@ impl Spec {
         let series = match &file.series {
             None => None,
             Some(t) => {
-                if !(t.every_s.is_finite() && t.every_s > 0.0) {
-                    return Err(bad(
-                        "series.every_s",
-                        format!("{}: allowed is a time > 0 s", t.every_s),
-                    ));
-                }
+                check(
+                    "series.every_s",
+                    t.every_s,
+                    End::Open(0.0),
+                    End::Open(f64::INFINITY),
+                    "s",
+                )
+                .map_err(bad)?;
                 if t.columns.is_empty() {
-                    return Err(bad(
+                    return Err(bad(Invalid::new(
                         "series.columns",
-                        format!(
-                            "empty: name at least one of {} (time_s is always kept)",
-                            columns.join(", ")
-                        ),
-                    ));
+                        "[]",
+                        format!("one or more of \"{}\"", columns.join("\", \"")),
+                    )
+                    .because("time_s is always kept")));
                 }
                 let mut kept = vec![0];
                 for (i, c) in t.columns.iter().enumerate() {
-                    let k = columns.iter().position(|x| x == c).ok_or_else(|| {
-                        bad(
-                            &format!("series.columns[{i}]"),
-                            format!("{c:?} is not a column; allowed are {}", columns.join(", ")),
-                        )
-                    })?;
+                    let k = column_of(format!("series.columns[{i}]"), c)?;
                     if !kept.contains(&k) {
                         kept.push(k);
                     }
@@ -620,257 +579,11 @@ impl Spec {
     }
 }
 
-fn parse_doc(text: &str, doc_origin: &str, field: &str, origin: &str) -> Result<Table, SpecError> {
-    text.parse::<Table>().map_err(|e| SpecError::Invalid {
+/// A base file's text as a TOML document, for setting the members' values in it.
+fn parse_doc(text: &str, doc_origin: &str, origin: &str) -> Result<Table, SpecError> {
+    text.parse::<Table>().map_err(|e| SpecError::Base {
         file: origin.to_string(),
-        field: field.to_string(),
-        message: format!("{doc_origin}: {e}"),
+        base: doc_origin.to_string(),
+        message: e.to_string().trim_end().to_string(),
     })
-}
-
-fn grid_values(p: &ParameterSection) -> Result<Vec<f64>, (&'static str, String)> {
-    if p.distribution.is_some() || p.mean.is_some() || p.sd.is_some() || p.median.is_some() {
-        return Err((
-            "distribution",
-            "a grid takes values = [...] or min, max and count; distributions are for \
-             monte-carlo and latin-hypercube"
-                .into(),
-        ));
-    }
-    let values = match (&p.values, p.min, p.max, p.count) {
-        (Some(v), None, None, None) => v.clone(),
-        (None, Some(lo), Some(hi), Some(n)) => {
-            if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
-                return Err(("max", format!("{hi}: allowed is a number ≥ min ({lo})")));
-            }
-            if !(1..=1_000_000).contains(&n) {
-                return Err(("count", format!("{n}: allowed is 1 to 1000000")));
-            }
-            if n == 1 {
-                vec![lo]
-            } else {
-                // lo + i·(hi − lo)/(n − 1): the ends exactly, no running sum.
-                (0..n)
-                    .map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64)
-                    .collect()
-            }
-        }
-        _ => {
-            return Err((
-                "values",
-                "a grid parameter takes either values = [...] or all of min, max and count".into(),
-            ));
-        }
-    };
-    if values.is_empty() {
-        return Err(("values", "empty: allowed is at least one value".into()));
-    }
-    if let Some(x) = values.iter().find(|x| !x.is_finite()) {
-        return Err(("values", format!("{x}: allowed are finite numbers")));
-    }
-    Ok(values)
-}
-
-fn distribution(p: &ParameterSection) -> Result<Distribution, (&'static str, String)> {
-    if p.values.is_some() || p.count.is_some() {
-        return Err((
-            "values",
-            "values and count are for method = \"grid\"; monte-carlo and latin-hypercube \
-             take a distribution"
-                .into(),
-        ));
-    }
-    let need = |field: &'static str, v: Option<f64>| {
-        v.filter(|x| x.is_finite())
-            .ok_or((field, "missing or not a finite number".to_string()))
-    };
-    let unused = |fields: &[(&'static str, Option<f64>)], name: &str| {
-        for (field, v) in fields {
-            if v.is_some() {
-                return Err((
-                    *field,
-                    format!("not a parameter of the {name} distribution"),
-                ));
-            }
-        }
-        Ok(())
-    };
-    match p.distribution.as_deref() {
-        Some("uniform") => {
-            unused(
-                &[
-                    ("mean", p.mean),
-                    ("sd", p.sd),
-                    ("median", p.median),
-                    ("sigma", p.sigma),
-                ],
-                "uniform",
-            )?;
-            let (min, max) = (need("min", p.min)?, need("max", p.max)?);
-            if max <= min {
-                return Err(("max", format!("{max}: allowed is a number > min ({min})")));
-            }
-            Ok(Distribution::Uniform { min, max })
-        }
-        Some("normal") => {
-            unused(
-                &[
-                    ("min", p.min),
-                    ("max", p.max),
-                    ("median", p.median),
-                    ("sigma", p.sigma),
-                ],
-                "normal",
-            )?;
-            let (mean, sd) = (need("mean", p.mean)?, need("sd", p.sd)?);
-            if sd <= 0.0 {
-                return Err(("sd", format!("{sd}: allowed is a number > 0")));
-            }
-            Ok(Distribution::Normal { mean, sd })
-        }
-        Some("log-normal") => {
-            unused(
-                &[
-                    ("min", p.min),
-                    ("max", p.max),
-                    ("mean", p.mean),
-                    ("sd", p.sd),
-                ],
-                "log-normal",
-            )?;
-            let (median, sigma) = (need("median", p.median)?, need("sigma", p.sigma)?);
-            if median <= 0.0 {
-                return Err(("median", format!("{median}: allowed is a number > 0")));
-            }
-            if sigma <= 0.0 {
-                return Err(("sigma", format!("{sigma}: allowed is a number > 0")));
-            }
-            Ok(Distribution::LogNormal { median, sigma })
-        }
-        Some(other) => Err((
-            "distribution",
-            format!("{other:?}: allowed are \"uniform\", \"normal\", \"log-normal\""),
-        )),
-        None => Err((
-            "distribution",
-            "missing: allowed are \"uniform\", \"normal\", \"log-normal\"".into(),
-        )),
-    }
-}
-
-/// Parse a key path after its document name: `a.b[2].c`.
-fn parse_segments(path: &str) -> Option<Vec<Segment>> {
-    path.split('.')
-        .map(|part| {
-            let (key, index) = match part.split_once('[') {
-                Some((k, rest)) => (k, Some(rest.strip_suffix(']')?.parse().ok()?)),
-                None => (part, None),
-            };
-            (!key.is_empty()).then(|| Segment {
-                key: key.to_string(),
-                index,
-            })
-        })
-        .collect()
-}
-
-/// Where `key` points, and whether its base value is an integer; an error says which part
-/// of the path is not there and what is.
-fn resolve_key(key: &str, vehicle: &Table, base: &Base) -> Result<(Target, bool), String> {
-    let (doc_name, rest) = key.split_once('.').ok_or_else(|| {
-        format!(
-            "{key:?}: a key path starts with vehicle., scenario., mission. or params. \
-             (e.g. vehicle.hydrodynamics.k_d0)"
-        )
-    })?;
-    if doc_name == "params" {
-        let spec = Registry::spec(rest).ok_or_else(|| {
-            format!("{rest:?} is not a flight-software parameter (`sepiida params list`)")
-        })?;
-        let integer = !matches!(spec.kind, sepiida_fsw::params::ParamKind::Real);
-        return Ok((Target::FlightSoftware(rest.to_string()), integer));
-    }
-    let segments = parse_segments(rest)
-        .ok_or_else(|| format!("{key:?}: not a key path of the form a.b[2].c"))?;
-    let (doc, target) = match (doc_name, base) {
-        ("vehicle", _) => (vehicle, Target::Vehicle(segments.clone())),
-        ("scenario", Base::Scenario { doc, .. }) => (doc, Target::Scenario(segments.clone())),
-        ("mission", Base::Mission { doc, .. }) => (doc, Target::Mission(segments.clone())),
-        ("scenario", _) | ("mission", _) => {
-            return Err(format!(
-                "{key:?}: this sweep has no {doc_name} (see sweep.scenario / sweep.mission)"
-            ));
-        }
-        _ => {
-            return Err(format!(
-                "{key:?}: a key path starts with vehicle., scenario., mission. or params."
-            ));
-        }
-    };
-    let value = lookup(doc, &segments).map_err(|m| format!("{key:?}: {m}"))?;
-    match value {
-        Value::Float(_) => Ok((target, false)),
-        Value::Integer(_) => Ok((target, true)),
-        other => Err(format!("{key:?} is a {}, not a number", other.type_str())),
-    }
-}
-
-fn lookup<'a>(doc: &'a Table, segments: &[Segment]) -> Result<&'a Value, String> {
-    let mut table = doc;
-    let mut value: Option<&Value> = None;
-    for (n, seg) in segments.iter().enumerate() {
-        if n > 0 {
-            table = value
-                .and_then(Value::as_table)
-                .ok_or_else(|| format!("{} is not a table", seg.key))?;
-        }
-        let v = table.get(&seg.key).ok_or_else(|| {
-            let keys: Vec<&str> = table.keys().map(String::as_str).collect();
-            format!(
-                "no key {:?} here; the keys are {}",
-                seg.key,
-                keys.join(", ")
-            )
-        })?;
-        value = Some(match seg.index {
-            None => v,
-            Some(i) => {
-                let a = v
-                    .as_array()
-                    .ok_or_else(|| format!("{} is not an array", seg.key))?;
-                a.get(i).ok_or_else(|| {
-                    format!(
-                        "{}[{i}]: allowed indices are 0 to {}",
-                        seg.key,
-                        a.len().saturating_sub(1)
-                    )
-                })?
-            }
-        });
-    }
-    value.ok_or_else(|| "empty key path".to_string())
-}
-
-/// Set the number at `segments` (checked to exist by [`Spec::from_toml_str`]).
-pub(crate) fn set_number(doc: &mut Table, segments: &[Segment], value: f64, integer: bool) {
-    let mut table = doc;
-    for (n, seg) in segments.iter().enumerate() {
-        let last = n + 1 == segments.len();
-        let mut v = table.get_mut(&seg.key).expect("key checked");
-        if let Some(i) = seg.index {
-            v = v
-                .as_array_mut()
-                .and_then(|a| a.get_mut(i))
-                .expect("index checked");
-        }
-        if last {
-            *v = if integer {
-                Value::Integer(value as i64)
-            } else {
-                Value::Float(value)
-            };
-            return;
-        }
-        table = v.as_table_mut().expect("table checked");
-    }
 }

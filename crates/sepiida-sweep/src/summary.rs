@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 
-use crate::member::MemberResult;
+use crate::member::{MemberError, MemberResult};
 use crate::spec::Spec;
 
 /// The distribution of one column over the members that have a number in it.
@@ -94,18 +94,57 @@ pub fn distribution(name: &str, values: &[f64]) -> Option<Distribution> {
     })
 }
 
-/// The summary as Markdown: counts of ends, aborts and errors, then one line per column.
+/// How many failing members the summary lists by name.
+pub const FIRST_FAILURES: usize = 5;
+
+/// The members whose input is refused (their values make an invalid vehicle, scenario,
+/// mission or parameter), in member order: a sweep with any is itself invalid input.
+pub fn invalid_members(rows: &[MemberResult]) -> Vec<(u64, &MemberError)> {
+    rows.iter()
+        .filter_map(|r| match &r.outcome {
+            Err(e) if e.invalid_input => Some((r.member, e)),
+            _ => None,
+        })
+        .collect()
+}
+
+/// The summary as Markdown: counts of ends, aborts and errors, the first failing members
+/// with their reason, then one line per column.
 pub fn markdown(spec: &Spec, rows: &[MemberResult]) -> String {
     let mut s = String::new();
-    let failed = rows.iter().filter(|r| r.outcome.is_err()).count();
+    let failures: Vec<(u64, &MemberError)> = rows
+        .iter()
+        .filter_map(|r| r.outcome.as_ref().err().map(|e| (r.member, e)))
+        .collect();
+    let failed = failures.len();
+    let invalid = failures.iter().filter(|(_, e)| e.invalid_input).count();
     let _ = writeln!(s, "# Sweep {}\n", spec.name);
     let _ = writeln!(
         s,
-        "{} members, {} ran, {} failed (see the `error` column).\n",
+        "{} members, {} ran, {} failed: {} with invalid input, {} whose run failed (see the \
+         `error` column).\n",
         rows.len(),
         rows.len() - failed,
-        failed
+        failed,
+        invalid,
+        failed - invalid
     );
+    if failed > 0 {
+        let _ = writeln!(s, "First failing members:\n");
+        for (member, e) in failures.iter().take(FIRST_FAILURES) {
+            let kind = if e.invalid_input {
+                "invalid input"
+            } else {
+                "run failed"
+            };
+            let why = e.message.lines().next().unwrap_or("");
+            let _ = writeln!(s, "- member {member}, {kind}: {why}");
+        }
+        if failed > FIRST_FAILURES {
+            let _ = writeln!(s, "- … and {} more", failed - FIRST_FAILURES);
+        }
+        let _ = writeln!(s);
+    }
     let mut ends: BTreeMap<String, usize> = BTreeMap::new();
     for r in rows {
         let key = match &r.outcome {
@@ -113,7 +152,7 @@ pub fn markdown(spec: &Spec, rows: &[MemberResult]) -> String {
                 Some(c) => format!("{} (abort: {c})", o.end),
                 None => o.end.clone(),
             },
-            Err(e) => format!("failed: {}", e.lines().next().unwrap_or("")),
+            Err(e) => format!("failed: {}", e.message.lines().next().unwrap_or("")),
         };
         *ends.entry(key).or_default() += 1;
     }

@@ -106,6 +106,8 @@ pub fn run(a: SweepArgs) -> Result<ExitCode, Failure> {
             shard.range(spec.members).start,
             shard.range(spec.members).end
         );
+        let rows = read_results(&spec, &file).run_failed()?.rows;
+        refuse_invalid_members(&rows)?;
         return Ok(ExitCode::SUCCESS);
     }
     report(&spec, &file, &out_dir, !a.no_plots)
@@ -160,7 +162,26 @@ fn report(spec: &Spec, file: &Path, out_dir: &Path, plots: bool) -> Result<ExitC
             .run_failed()?;
         println!("{} plots in {}", files.len(), dir.display());
     }
+    refuse_invalid_members(&rows)?;
     Ok(ExitCode::SUCCESS)
+}
+
+/// A sweep that asked for members with invalid input (values that make a vehicle, scenario,
+/// mission or parameter refused) is itself invalid input, exit status 2, once its results
+/// are written: the members that ran are kept. A valid member whose mission aborts, or whose
+/// run fails, is a result, not this.
+fn refuse_invalid_members(rows: &[MemberResult]) -> Result<(), Failure> {
+    let invalid = sepiida_sweep::summary::invalid_members(rows);
+    match invalid.first() {
+        None => Ok(()),
+        Some((member, e)) => Err(anyhow::anyhow!(
+            "{} of {} members have invalid input (the summary lists them); the first, member \
+             {member}: {e}",
+            invalid.len(),
+            rows.len()
+        ))
+        .bad_input(),
+    }
 }
 
 fn progress_bar(members: u64, message: String) -> ProgressBar {

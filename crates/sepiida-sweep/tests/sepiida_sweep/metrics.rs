@@ -50,7 +50,11 @@ column = "speed_m_s"
 
     // Member 1 has a negative step: it fails, says why, and the others still ran.
     let err = rows[1].outcome.as_ref().unwrap_err();
-    assert!(err.contains("scenario"), "{err}");
+    assert!(err.message.starts_with("scenario: `"), "{err}");
+    assert!(
+        err.invalid_input,
+        "a refused scenario is the member's input"
+    );
     let got = rows[0].outcome.as_ref().unwrap();
     assert!(rows[2].outcome.is_ok());
 
@@ -141,7 +145,20 @@ column = "depth_estimate_m"
     assert!((flown.metrics[0] - flown.max_depth_m).abs() < 0.2);
     // PIT_KP = 9 is out of its bounds: that member is an error naming the key.
     let err = rows[1].outcome.as_ref().unwrap_err();
-    assert!(err.contains("params.PIT_KP = 9"), "{err}");
+    assert_eq!(
+        err.message,
+        "`params.PIT_KP` = 9 is not allowed: [0, 2] m/rad"
+    );
+    assert!(err.invalid_input, "{err:?}");
+    // Read back from the file, the summary counts and names it.
+    let md = sepiida_sweep::summary::markdown(&spec, &rows);
+    assert!(
+        md.contains("2 members, 1 ran, 1 failed: 1 with invalid input, 0 whose run failed")
+            && md.contains(
+                "- member 1, invalid input: `params.PIT_KP` = 9 is not allowed: [0, 2] m/rad\n"
+            ),
+        "{md}"
+    );
 }
 
 #[test]

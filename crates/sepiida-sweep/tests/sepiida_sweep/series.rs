@@ -109,16 +109,20 @@ fn a_bad_series_section_names_the_field_and_what_is_allowed() {
     short_scenario(&dir, 6.0);
     let path = dir.join("spec.toml");
     for (edit, field, says) in [
-        ("every_s = 0.5", "series.every_s", "allowed is a time > 0 s"),
+        (
+            "every_s = 0.5",
+            "series.every_s",
+            "`series.every_s` = -1 is not allowed: (0, ∞) s",
+        ),
         (
             "columns = [\"pitch_deg\", \"depth_m\", \"pitch_deg\"]",
             "series.columns[1]",
-            "allowed are time_s",
+            "`series.columns[1]` = \"depht_m\" is not allowed: one of \"time_s\"",
         ),
         (
             "columns = [\"pitch_deg\", \"depth_m\", \"pitch_deg\"]",
             "series.columns",
-            "empty",
+            "`series.columns` = [] is not allowed: one or more of \"time_s\"",
         ),
     ] {
         let bad = match field {
@@ -130,7 +134,7 @@ fn a_bad_series_section_names_the_field_and_what_is_allowed() {
         let e = sepiida_sweep::Spec::from_file(&path)
             .unwrap_err()
             .to_string();
-        assert!(e.contains(field) && e.contains(says), "{e}");
-        assert!(e.contains("spec.toml"), "{e}");
+        assert!(e.contains(field), "{e}");
+        assert!(e.contains(&format!("spec.toml: {says}")), "{e}");
     }
 }

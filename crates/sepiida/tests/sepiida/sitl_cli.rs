@@ -261,8 +261,12 @@ fn a_bad_parameter_file_is_named() {
         &["sitl", &mission("yo-2-8m.toml"), "--params", "p.toml"],
         &dir,
     );
-    assert!(e.starts_with("error: parameter file p.toml: "), "{e}");
-    assert!(e.contains("`WATER_RHO` = 1200 refused"), "{e}");
+    assert!(
+        e.starts_with(
+            "error: parameter file p.toml: `WATER_RHO` = 1200 is not allowed: [990, 1050] kg/m³\n"
+        ),
+        "{e}"
+    );
 }
 
 #[test]

@@ -99,7 +99,7 @@ fn a_bad_spec_exits_2_naming_file_field_and_range() {
     assert_status(&o, 2);
     let e = stderr(&o);
     assert!(
-        e.contains("spec.toml: parameter[0].sd: 0: allowed is a number > 0"),
+        e.contains("spec.toml: `parameter[0].sd` = 0 is not allowed: (0, ∞)\n"),
         "{e}"
     );
     let o = sepiida(&["sweep", spec.to_str().unwrap(), "--shard", "4/4"], &dir);
@@ -142,5 +142,68 @@ fn the_slurm_job_files_run_a_sweep_as_array_tasks_and_merge_it() {
     assert_eq!(
         fs::read(dir.join("whole/results.parquet")).unwrap(),
         fs::read(dir.join("cluster/results.parquet")).unwrap()
+    );
+}
+
+/// A mission sweep over `key` with these grid `values`, capped at `cap_s`, in `dir`.
+fn mission_sweep(dir: &Scratch, key: &str, values: &str, cap_s: f64) -> String {
+    let yo = fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../missions/yo-2-8m.toml"
+    ))
+    .unwrap();
+    dir.write("yo.toml", &yo);
+    let spec = format!(
+        "[sweep]\nname = \"m\"\nmethod = \"grid\"\nmission = \"yo.toml\"\nmax_duration_s = \
+         {cap_s:?}\n\n[[parameter]]\nkey = \"{key}\"\nvalues = {values}\n"
+    );
+    dir.write("spec.toml", &spec).to_str().unwrap().to_string()
+}
+
+#[test]
+fn a_sweep_with_an_invalid_member_reports_it_and_exits_2() {
+    let dir = Scratch::new("sweep-invalid-member");
+    let spec = mission_sweep(&dir, "params.PIT_KP", "[0.3, 9.0]", 20.0);
+    let o = sepiida(&["sweep", &spec, "--no-plots", "--out", "s"], &dir);
+    assert_status(&o, 2);
+    let md = fs::read_to_string(dir.join("s/summary.md")).unwrap();
+    assert!(
+        md.contains("2 members, 1 ran, 1 failed: 1 with invalid input, 0 whose run failed")
+            && md.contains(
+                "- member 1, invalid input: `params.PIT_KP` = 9 is not allowed: [0, 2] m/rad\n"
+            ),
+        "{md}"
+    );
+    assert!(
+        dir.join("s/results.parquet").is_file(),
+        "the member that ran is kept"
+    );
+    let e = stderr(&o);
+    assert!(
+        e.ends_with(
+            "error: 1 of 2 members have invalid input (the summary lists them); the first, \
+             member 1: `params.PIT_KP` = 9 is not allowed: [0, 2] m/rad\n\
+             exit status 2: an input file or argument is invalid (the error above)\n"
+        ),
+        "{e}"
+    );
+    // A shard holding the invalid member exits 2 too; the other shard does not.
+    let o = sepiida(&["sweep", &spec, "--shard", "1/2", "--out", "s"], &dir);
+    assert_status(&o, 2);
+    let o = sepiida(&["sweep", &spec, "--shard", "0/2", "--out", "s"], &dir);
+    assert_status(&o, 0);
+}
+
+#[test]
+fn a_valid_member_whose_mission_aborts_is_a_result_not_an_error() {
+    let dir = Scratch::new("sweep-aborting-member");
+    // A 20 s time limit on a yo that needs minutes: the flight software aborts it.
+    let spec = mission_sweep(&dir, "mission.mission.time_limit_s", "[20]", 120.0);
+    let o = sepiida(&["sweep", &spec, "--no-plots", "--out", "s"], &dir);
+    assert_status(&o, 0);
+    let md = fs::read_to_string(dir.join("s/summary.md")).unwrap();
+    assert!(
+        md.contains("1 members, 1 ran, 0 failed") && md.contains("(abort: "),
+        "{md}"
     );
 }
