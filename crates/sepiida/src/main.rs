@@ -117,9 +117,10 @@ enum Action {
 }
 
 fn main() -> ExitCode {
-    // Clap exits with status 2 on a bad argument and 0 for --help/--version, which is the
-    // convention documented above.
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return usage_error(e),
+    };
     let result = match cli.command {
         Action::Simulate(a) => simulate::run(&a),
         Action::Trim(a) => trim::run(a),
@@ -135,6 +136,19 @@ fn main() -> ExitCode {
         Action::Sweep(a) => sweep::run(a),
     };
     failure::report_exit(result)
+}
+
+/// Clap's answer to the command line: `--help` and `--version` print and exit 0 as clap does;
+/// a usage error (an unknown flag, a missing argument, a bad value) prints clap's message
+/// and usage, then the last line every failure ends with, `exit status 2: …`.
+fn usage_error(e: clap::Error) -> ExitCode {
+    if !e.use_stderr() {
+        e.exit();
+    }
+    let _ = e.print();
+    let failure = failure::Failure::BadInput(anyhow::anyhow!("{}", e.kind()));
+    eprintln!("{}", failure.status_line());
+    failure.exit_code()
 }
 
 #[cfg(test)]

@@ -648,3 +648,38 @@ fn scenarios_lists_the_paper_files() {
         "{text}"
     );
 }
+
+// ---------------------------------------------------------------------------------------
+// clap's usage errors end as every other failure does
+
+const STATUS_2: &str = "exit status 2: an input file or argument is invalid (the error above)\n";
+
+#[test]
+fn usage_errors_end_with_the_exit_status_line() {
+    let dir = Scratch::new("usage");
+    for args in [
+        &["trim", "--glide-angle", "-30", "--speed", "0.3", "--nope"][..],
+        &["trim", "--glide-angle", "-30"][..],
+        &["trim", "--glide-angle", "-30", "--speed", "fast"][..],
+        &["sitl", "x.toml", "--param", "PIT_KP"][..],
+        &["no-such-command"][..],
+    ] {
+        let o = sepiida(args, dir.path());
+        assert_status(&o, 2);
+        let e = stderr(&o);
+        // Clap's own message first, then the one last line.
+        assert!(e.starts_with("error: "), "{args:?}: {e}");
+        assert!(
+            e.contains("For more information, try '--help'."),
+            "{args:?}: {e}"
+        );
+        assert!(e.ends_with(&format!("\n{STATUS_2}")), "{args:?}: {e}");
+        assert_eq!(e.matches("exit status").count(), 1, "{args:?}: {e}");
+    }
+    for args in [&["--help"][..], &["trim", "--help"][..], &["--version"][..]] {
+        let o = sepiida(args, dir.path());
+        assert_status(&o, 0);
+        assert!(!stderr(&o).contains("exit status"), "{args:?}");
+        assert!(!stdout(&o).is_empty(), "{args:?}");
+    }
+}
