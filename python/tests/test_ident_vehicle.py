@@ -108,9 +108,9 @@ def test_bad_vehicle_input_is_named(tmp_path):
         sepiida.ident_vehicle([good, good])
     with pytest.raises(OSError, match="nope.csv: cannot read the file"):
         sepiida.ident_vehicle(tmp_path / "nope.csv")
-    with pytest.raises(ValueError, match=r"free: unknown parameter \"wings\"; allowed: r_p3"):
+    with pytest.raises(ValueError, match=r'`free` = "wings" is not allowed: one of "r_p3"'):
         sepiida.ident_vehicle(good, free=["wings"])
-    with pytest.raises(ValueError, match=r"step_s = 0.5: must be > 0 and ≤ 0.1 s"):
+    with pytest.raises(ValueError, match=r"`step_s` = 0.5 is not allowed: \(0, 0.1\] s"):
         sepiida.ident_vehicle(good, step_s=0.5)
-    with pytest.raises(ValueError, match=r"channels: unknown channel \"roll\""):
+    with pytest.raises(ValueError, match=r'`channels` = "roll" is not allowed: one of'):
         sepiida.ident_vehicle(good, channels=["roll"])

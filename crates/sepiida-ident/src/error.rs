@@ -1,5 +1,6 @@
 //! Errors of the fit and of the models.
 
+use sepiida_model::validate::Invalid;
 use thiserror::Error;
 
 /// A model could not produce its residuals (or Jacobian) for a parameter vector.
@@ -83,29 +84,23 @@ pub(crate) fn causes(e: &dyn std::error::Error) -> String {
     message
 }
 
-/// A setting that is out of range, by the setting's name (the command line's option without
-/// its `--` and with `_` for `-`; the Python keyword).
+/// A setting that is out of range or names an unknown thing, in the one form of an invalid
+/// input (`sepiida_model::validate`): its key is the setting's name (the command line's
+/// option without its `--` and with `_` for `-`; the Python keyword), which the command line
+/// renames to its option.
 #[derive(Debug, Clone, PartialEq, Error)]
-#[error("{setting}{}: {why}", value.as_ref().map_or(String::new(), |v| format!(" = {v}")))]
-pub struct SettingError {
-    /// The setting: `free`, `depth`, `min_pitch_deg`, …
-    pub setting: &'static str,
-    /// The value given, as text, where the message shows it.
-    pub value: Option<String>,
-    /// What is wrong and what is allowed.
-    pub why: String,
-}
+#[error(transparent)]
+pub struct SettingError(pub Invalid);
 
 impl SettingError {
-    pub(crate) fn new(
-        setting: &'static str,
-        value: Option<String>,
-        why: impl Into<String>,
-    ) -> Self {
-        Self {
-            setting,
-            value,
-            why: why.into(),
-        }
+    /// The setting's name, the key of the [`Invalid`].
+    pub fn setting(&self) -> &str {
+        &self.0.key
+    }
+}
+
+impl From<Invalid> for SettingError {
+    fn from(e: Invalid) -> Self {
+        SettingError(e)
     }
 }

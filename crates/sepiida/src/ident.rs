@@ -8,13 +8,14 @@ mod vehicle;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use anyhow::{anyhow, bail};
+use anyhow::anyhow;
 use clap::{Args, Subcommand, ValueEnum};
 use sepiida_ident::glider::files::{self as load, Source};
 use sepiida_ident::glider::{
     Family, GliderFitError, GliderFitSettings, ModelKind, ParamId, SettingError, fit_glider,
-    parameter_named,
+    parameter_named, window_refused,
 };
+use sepiida_model::validate::{Invalid, quoted};
 
 use crate::failure::{Classify, Failure};
 
@@ -149,11 +150,10 @@ pub fn run(args: IdentArgs) -> Result<ExitCode, Failure> {
 }
 
 /// A depth window "MIN..MAX" (either side may be empty).
-fn parse_window(option: &str, text: &str) -> anyhow::Result<(f64, f64)> {
-    let (lo, hi) = text.split_once("..").ok_or_else(|| {
-        anyhow!("{option} {text:?}: expected MIN..MAX in metres, e.g. 10..30 or 5..")
-    })?;
-    let num = |s: &str, empty: f64| -> anyhow::Result<f64> {
+fn parse_window(option: &str, text: &str) -> Result<(f64, f64), Invalid> {
+    let refused = || window_refused(option, &quoted(text));
+    let (lo, hi) = text.split_once("..").ok_or_else(refused)?;
+    let num = |s: &str, empty: f64| -> Result<f64, Invalid> {
         let s = s.trim();
         if s.is_empty() {
             return Ok(empty);
@@ -161,11 +161,11 @@ fn parse_window(option: &str, text: &str) -> anyhow::Result<(f64, f64)> {
         s.parse::<f64>()
             .ok()
             .filter(|v| v.is_finite())
-            .ok_or_else(|| anyhow!("{option} {text:?}: {s:?} is not a number"))
+            .ok_or_else(refused)
     };
     let (lo, hi) = (num(lo, f64::NEG_INFINITY)?, num(hi, f64::INFINITY)?);
     if lo >= hi {
-        bail!("{option} {text:?}: the minimum must be below the maximum");
+        return Err(refused());
     }
     Ok((lo, hi))
 }
@@ -176,16 +176,17 @@ fn parse_assignment(
     text: &str,
     family: &Family,
 ) -> anyhow::Result<(ParamId, f64)> {
-    let (name, value) = text
-        .split_once('=')
-        .ok_or_else(|| anyhow!("{option} {text:?}: expected NAME=VALUE, e.g. ah=3.8"))?;
+    let shape = || {
+        Invalid::new(option, quoted(text), "NAME=VALUE with VALUE a number").because("e.g. ah=3.8")
+    };
+    let (name, value) = text.split_once('=').ok_or_else(shape)?;
     let id = parse_name(option, name, family)?;
     let v = value
         .trim()
         .parse::<f64>()
         .ok()
         .filter(|v| v.is_finite())
-        .ok_or_else(|| anyhow!("{option} {text:?}: {value:?} is not a number"))?;
+        .ok_or_else(shape)?;
     Ok((id, v))
 }
 
@@ -194,14 +195,12 @@ fn parse_name(option: &'static str, name: &str, family: &Family) -> anyhow::Resu
     parameter_named(option.trim_start_matches('-'), name, family).map_err(|e| anyhow!(cli(&e)))
 }
 
-/// A setting's error as the command line words it: the setting as its option (`--min-pitch-deg
-/// 120: allowed range 0..90`).
+/// A setting's error as the command line words it: the setting as its option
+/// (`` `--min-pitch-deg` = 120 is not allowed: [0, 90] deg ``).
 fn cli(e: &SettingError) -> String {
-    let option = format!("--{}", e.setting.replace('_', "-"));
-    match &e.value {
-        Some(v) => format!("{option} {v}: {}", e.why),
-        None => format!("{option}: {}", e.why),
-    }
+    let mut invalid = e.0.clone();
+    invalid.key = format!("--{}", invalid.key.replace('_', "-"));
+    invalid.to_string()
 }
 
 /// A fit's error as the command line words it, and whether the input is at fault.
@@ -241,9 +240,9 @@ fn settings(args: &GliderArgs, family: &Family) -> anyhow::Result<GliderFitSetti
         o.start.push(parse_assignment("--start", text, family)?);
     }
     for text in &args.bound {
-        let (name, range) = text
-            .split_once('=')
-            .ok_or_else(|| anyhow!("--bound {text:?}: expected NAME=LO..HI"))?;
+        let (name, range) = text.split_once('=').ok_or_else(|| {
+            Invalid::new("--bound", quoted(text), "NAME=LO..HI").because("e.g. ah=3..5")
+        })?;
         let id = parse_name("--bound", name, family)?;
         let (lo, hi) = parse_window("--bound", range)?;
         o.bound.push((id, lo, hi));
@@ -263,10 +262,14 @@ fn settings(args: &GliderArgs, family: &Family) -> anyhow::Result<GliderFitSetti
     });
     o.added_mass = match args.added_mass.as_slice() {
         [k1, k2] => (*k1, *k2),
-        other => bail!(
-            "--added-mass: expected two numbers K1,K2 (e.g. 0.2,0.92), got {}",
-            other.len()
-        ),
+        other => {
+            let written: Vec<String> = other.iter().map(f64::to_string).collect();
+            return Err(
+                Invalid::new("--added-mass", written.join(","), "two numbers K1,K2")
+                    .because("e.g. 0.2,0.92")
+                    .into(),
+            );
+        }
     };
     o.momentum = args.momentum;
     o.rho0 = args.rho0;

@@ -36,7 +36,7 @@ pub use params::{Family, ParamId, default_parameters, wing_lift_slope};
 pub use series::{FlightSeries, central_derivative};
 pub use workflow::{
     BasestationValues, Glider, GliderFit, GliderFitError, GliderFitSettings, Half, fit_glider,
-    parameter_named, predict_glider,
+    parameter_named, predict_glider, window_refused,
 };
 
 use thiserror::Error;

@@ -8,6 +8,7 @@
 
 use std::time::Instant;
 
+use sepiida_model::validate::Invalid;
 use thiserror::Error;
 
 use super::GliderError;
@@ -157,31 +158,13 @@ pub fn parameter_named(
     name: &str,
     family: &Family,
 ) -> Result<ParamId, SettingError> {
-    let allowed = || {
-        family
-            .parameter_ids()
-            .iter()
-            .map(|p| p.name())
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
-    let id = ParamId::parse(name).ok_or_else(|| {
-        SettingError::new(
-            setting,
-            None,
-            format!("unknown parameter {name:?}; allowed: {}", allowed()),
-        )
-    })?;
+    let names: Vec<&str> = family.parameter_ids().iter().map(|p| p.name()).collect();
+    let unknown = || SettingError(Invalid::one_of(setting, name, &names));
+    let id = ParamId::parse(name).ok_or_else(unknown)?;
     if !family.parameter_ids().contains(&id) {
-        return Err(SettingError::new(
-            setting,
-            None,
-            format!(
-                "{} is not a parameter of the {} model; allowed: {}",
-                id.name(),
-                family.name(),
-                allowed()
-            ),
+        return Err(SettingError(
+            Invalid::one_of(setting, name, &names)
+                .because(format!("the parameters of the {} model", family.name())),
         ));
     }
     Ok(id)
@@ -189,13 +172,18 @@ pub fn parameter_named(
 
 fn check_window(setting: &'static str, (lo, hi): (f64, f64)) -> Result<(), SettingError> {
     if lo.is_nan() || hi.is_nan() || lo >= hi {
-        return Err(SettingError::new(
+        return Err(SettingError(window_refused(
             setting,
-            Some(format!("{lo}..{hi}")),
-            "the minimum must be below the maximum (metres; either side may be open)",
-        ));
+            &format!("{lo}..{hi}"),
+        )));
     }
     Ok(())
+}
+
+/// A depth window that is not MIN..MAX with MIN < MAX, for the library and the command line.
+pub fn window_refused(key: &str, written: &str) -> Invalid {
+    Invalid::new(key, written, "MIN..MAX with MIN < MAX, in m")
+        .because("either side may be left open, e.g. 10..30 or 5..")
 }
 
 impl GliderFitSettings {
@@ -218,54 +206,34 @@ impl GliderFitSettings {
         if let Some(free) = &self.free
             && free.iter().all(|id| self.fix.iter().any(|(f, _)| f == id))
         {
-            return Err(SettingError::new(
+            let names: Vec<&str> = free.iter().map(|id| id.name()).collect();
+            return Err(SettingError(Invalid::new(
                 "free",
-                None,
-                "no free parameter left (name at least one that is not also fixed)",
-            ));
+                format!("{names:?}"),
+                "at least one parameter that is not also fixed",
+            )));
         }
         check_window("depth", self.depth)?;
         if let Some(w) = self.score_depth {
             check_window("score_depth", w)?;
         }
-        if !(0.0..=90.0).contains(&self.min_pitch_deg) {
-            return Err(SettingError::new(
-                "min_pitch_deg",
-                Some(self.min_pitch_deg.to_string()),
-                "allowed range 0..90",
-            ));
+        use sepiida_model::validate::{End, check, within};
+        let unbounded = End::Open(f64::INFINITY);
+        within("min_pitch_deg", self.min_pitch_deg, 0.0, 90.0, "deg")?;
+        check(
+            "pump_guard_s",
+            self.pump_guard_s,
+            End::Closed(0.0),
+            unbounded,
+            "s",
+        )?;
+        check("max_gap_s", self.max_gap_s, End::Open(0.0), unbounded, "s")?;
+        if let Some(f) = self.split {
+            check("split", f, End::Open(0.0), End::Open(1.0), "")
+                .map_err(|e| e.because("the fitted share of the samples, e.g. 0.5"))?;
         }
-        if !(self.pump_guard_s >= 0.0 && self.pump_guard_s.is_finite()) {
-            return Err(SettingError::new(
-                "pump_guard_s",
-                Some(self.pump_guard_s.to_string()),
-                "must be a number ≥ 0",
-            ));
-        }
-        if !(self.max_gap_s > 0.0 && self.max_gap_s.is_finite()) {
-            return Err(SettingError::new(
-                "max_gap_s",
-                Some(self.max_gap_s.to_string()),
-                "must be > 0",
-            ));
-        }
-        if let Some(f) = self.split
-            && !(f > 0.0 && f < 1.0)
-        {
-            return Err(SettingError::new(
-                "split",
-                Some(f.to_string()),
-                "allowed range (0, 1), e.g. 0.5",
-            ));
-        }
-        if let Some(r) = self.rho0
-            && !(900.0..=1100.0).contains(&r)
-        {
-            return Err(SettingError::new(
-                "rho0",
-                Some(r.to_string()),
-                "allowed range 900..1100 kg/m³",
-            ));
+        if let Some(r) = self.rho0 {
+            within("rho0", r, 900.0, 1100.0, "kg/m³")?;
         }
         Ok(())
     }
@@ -310,11 +278,11 @@ impl GliderFitSettings {
     ) -> Result<(Vec<Parameter>, Vec<ParamId>), GliderFitError> {
         let params = self.assigned_parameters(glider)?;
         if !params.iter().any(|p| p.free) {
-            return Err(GliderFitError::Setting(SettingError::new(
+            return Err(GliderFitError::Setting(SettingError(Invalid::new(
                 "free",
-                None,
-                "no free parameter left (name at least one)",
-            )));
+                "[]",
+                "at least one parameter",
+            ))));
         }
         let explicit = self
             .fix
@@ -579,35 +547,39 @@ mod tests {
                     min_pitch_deg: 120.0,
                     ..base.clone()
                 },
-                vec!["min_pitch_deg = 120", "0..90"],
+                vec!["`min_pitch_deg` = 120 is not allowed: [0, 90] deg"],
             ),
             (
                 GliderFitSettings {
                     split: Some(1.5),
                     ..base.clone()
                 },
-                vec!["split = 1.5", "(0, 1)"],
+                vec![
+                    "`split` = 1.5 is not allowed: (0, 1) (the fitted share of the samples, e.g. 0.5)",
+                ],
             ),
             (
                 GliderFitSettings {
                     depth: (30.0, 10.0),
                     ..base.clone()
                 },
-                vec!["depth = 30..10", "below the maximum"],
+                vec![
+                    "`depth` = 30..10 is not allowed: MIN..MAX with MIN < MAX, in m (either side may be left open, e.g. 10..30 or 5..)",
+                ],
             ),
             (
                 GliderFitSettings {
                     rho0: Some(2000.0),
                     ..base.clone()
                 },
-                vec!["rho0 = 2000", "900..1100"],
+                vec!["`rho0` = 2000 is not allowed: [900, 1100] kg/m³"],
             ),
             (
                 GliderFitSettings {
                     max_gap_s: 0.0,
                     ..base.clone()
                 },
-                vec!["max_gap_s = 0", "> 0"],
+                vec!["`max_gap_s` = 0 is not allowed: (0, ∞) s"],
             ),
             (
                 GliderFitSettings {
@@ -615,14 +587,20 @@ mod tests {
                     fix: vec![(ParamId::Cd0, 0.1)],
                     ..base.clone()
                 },
-                vec!["free: no free parameter"],
+                vec![
+                    "`free` = [\"cd0\"] is not allowed: at least one parameter that is not also fixed",
+                ],
             ),
             (
                 GliderFitSettings {
                     free: Some(vec![ParamId::HdA]),
                     ..base.clone()
                 },
-                vec!["free: hd_a is not a parameter of the Slocum", "cd0"],
+                vec![
+                    "`free` = \"hd_a\" is not allowed: one of \"",
+                    "\"cd0\"",
+                    "(the parameters of the Slocum (gliderflight lift/drag form) model)",
+                ],
             ),
         ] {
             let m = message(&s);
@@ -637,12 +615,19 @@ mod tests {
         let f = Family::seaglider();
         assert_eq!(parameter_named("fix", "volume", &f), Ok(ParamId::VolumeM3));
         let e = parameter_named("fix", "cd0", &f).unwrap_err();
-        assert_eq!(e.setting, "fix");
-        assert!(e.why.contains("not a parameter of the Seaglider"), "{e}");
+        assert_eq!(e.setting(), "fix");
+        assert!(
+            e.to_string()
+                .ends_with("(the parameters of the Seaglider (basestation lift/drag form) model)"),
+            "{e}"
+        );
         let e = parameter_named("free", "wings", &f)
             .unwrap_err()
             .to_string();
-        assert!(e.starts_with("free: unknown parameter \"wings\"; allowed: volume_m3"));
+        assert!(
+            e.starts_with("`free` = \"wings\" is not allowed: one of \"volume_m3\""),
+            "{e}"
+        );
     }
 
     #[test]

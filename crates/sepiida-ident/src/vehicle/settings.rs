@@ -6,6 +6,7 @@ use super::experiment::{Channel, ChannelNoise};
 use super::identify::VehicleFitOptions;
 use super::params::VehicleParam;
 use crate::error::SettingError;
+use sepiida_model::validate::{End, Invalid, check};
 
 /// What the user chooses about a vehicle fit; the defaults are the command line's.
 #[derive(Debug, Clone, PartialEq)]
@@ -45,14 +46,11 @@ impl VehicleFitSettings {
             let mut free = Vec::new();
             for n in names {
                 let p = VehicleParam::parse(n).ok_or_else(|| {
-                    SettingError::new(
+                    SettingError(Invalid::one_of(
                         "free",
-                        None,
-                        format!(
-                            "unknown parameter {n:?}; allowed: {}",
-                            VehicleParam::ALL.map(|p| p.name()).join(", ")
-                        ),
-                    )
+                        n,
+                        &VehicleParam::ALL.map(|p| p.name()),
+                    ))
                 })?;
                 free.push(p);
             }
@@ -65,43 +63,26 @@ impl VehicleFitSettings {
                     .into_iter()
                     .find(|c| c.name() == n.trim())
                     .ok_or_else(|| {
-                        SettingError::new(
+                        SettingError(Invalid::one_of(
                             "channels",
-                            None,
-                            format!(
-                                "unknown channel {n:?}; allowed: {}",
-                                Channel::ALL.map(|c| c.name()).join(", ")
-                            ),
-                        )
+                            n,
+                            &Channel::ALL.map(|c| c.name()),
+                        ))
                     })?;
                 cs.push(c);
             }
             o.channels = cs;
         }
-        let positive = |setting: &'static str, v: f64, unit: &str| {
-            if v.is_finite() && v > 0.0 {
-                Ok(v)
-            } else {
-                Err(SettingError::new(
-                    setting,
-                    Some(v.to_string()),
-                    format!("must be a number > 0 {unit}"),
-                ))
-            }
+        let positive = |setting: &str, v: f64, unit: &str| {
+            check(setting, v, End::Open(0.0), End::Open(f64::INFINITY), unit)
         };
         let deg = std::f64::consts::PI / 180.0;
         o.noise = ChannelNoise {
-            pitch_rad: positive("pitch_sigma_deg", self.pitch_sigma_deg, "(degrees)")? * deg,
-            pitch_rate_rad_s: positive("rate_sigma_deg_s", self.rate_sigma_deg_s, "(deg/s)")? * deg,
-            mass_position_m: positive("mass_sigma_cm", self.mass_sigma_cm, "(cm)")? * 0.01,
+            pitch_rad: positive("pitch_sigma_deg", self.pitch_sigma_deg, "deg")? * deg,
+            pitch_rate_rad_s: positive("rate_sigma_deg_s", self.rate_sigma_deg_s, "deg/s")? * deg,
+            mass_position_m: positive("mass_sigma_cm", self.mass_sigma_cm, "cm")? * 0.01,
         };
-        if !(self.step_s.is_finite() && self.step_s > 0.0 && self.step_s <= 0.1) {
-            return Err(SettingError::new(
-                "step_s",
-                Some(self.step_s.to_string()),
-                "must be > 0 and ≤ 0.1 s",
-            ));
-        }
+        check("step_s", self.step_s, End::Open(0.0), End::Closed(0.1), "s")?;
         o.max_step_s = self.step_s;
         Ok(o)
     }
@@ -123,7 +104,7 @@ mod tests {
         .options()
         .unwrap_err()
         .to_string();
-        assert_eq!(e, "step_s = 0.5: must be > 0 and ≤ 0.1 s");
+        assert_eq!(e, "`step_s` = 0.5 is not allowed: (0, 0.1] s");
         let e = VehicleFitSettings {
             channels: Some(vec!["roll".into()]),
             ..VehicleFitSettings::default()
@@ -132,7 +113,7 @@ mod tests {
         .unwrap_err()
         .to_string();
         assert!(
-            e.starts_with("channels: unknown channel \"roll\"; allowed: pitch"),
+            e.starts_with("`channels` = \"roll\" is not allowed: one of \"pitch"),
             "{e}"
         );
     }

@@ -361,31 +361,65 @@ fn bad_values_name_the_option_and_the_allowed_range() {
     dir.write("x.ebd", "");
     let f = a.to_str().unwrap();
     for (extra, needles) in [
-        (vec!["--depth", "30..10"], vec!["--depth", "below"]),
-        (vec!["--depth", "deep"], vec!["--depth", "MIN..MAX"]),
-        (vec!["--split", "1.5"], vec!["--split", "(0, 1)"]),
+        (
+            vec!["--depth", "30..10"],
+            vec![
+                "error: `--depth` = \"30..10\" is not allowed: MIN..MAX with MIN < MAX, in m (either side may be left open, e.g. 10..30 or 5..)\n",
+            ],
+        ),
+        (
+            vec!["--depth", "deep"],
+            vec!["error: `--depth` = \"deep\" is not allowed: MIN..MAX with MIN < MAX, in m"],
+        ),
+        (
+            vec!["--split", "1.5"],
+            vec![
+                "error: `--split` = 1.5 is not allowed: (0, 1) (the fitted share of the samples, e.g. 0.5)\n",
+            ],
+        ),
         (
             vec!["--free", "wings"],
-            vec!["unknown parameter", "cd0", "mass_kg"],
+            vec![
+                "error: `--free` = \"wings\" is not allowed: one of \"volume_m3\"",
+                "\"cd0\"",
+            ],
         ),
         (
             vec!["--free", "hd_a"],
-            vec!["not a parameter of the Slocum", "cd0"],
+            vec![
+                "error: `--free` = \"hd_a\" is not allowed: one of ",
+                "(the parameters of the Slocum",
+            ],
         ),
-        (vec!["--fix", "ah"], vec!["--fix", "NAME=VALUE"]),
-        (vec!["--fix", "ah=much"], vec!["--fix", "not a number"]),
+        (
+            vec!["--fix", "ah"],
+            vec![
+                "error: `--fix` = \"ah\" is not allowed: NAME=VALUE with VALUE a number (e.g. ah=3.8)\n",
+            ],
+        ),
+        (
+            vec!["--fix", "ah=much"],
+            vec![
+                "error: `--fix` = \"ah=much\" is not allowed: NAME=VALUE with VALUE a number (e.g. ah=3.8)\n",
+            ],
+        ),
         (
             vec!["--added-mass", "0.2"],
-            vec!["--added-mass", "two numbers"],
+            vec!["error: `--added-mass` = 0.2 is not allowed: two numbers K1,K2 (e.g. 0.2,0.92)\n"],
         ),
         (
             vec!["--min-pitch-deg", "120"],
-            vec!["--min-pitch-deg", "0..90"],
+            vec!["error: `--min-pitch-deg` = 120 is not allowed: [0, 90] deg\n"],
         ),
-        (vec!["--rho0", "2000"], vec!["--rho0", "900..1100"]),
+        (
+            vec!["--rho0", "2000"],
+            vec!["error: `--rho0` = 2000 is not allowed: [900, 1100] kg/m³\n"],
+        ),
         (
             vec!["--free", "cd0", "--fix", "cd0=0.1"],
-            vec!["no free parameter"],
+            vec![
+                "error: `--free` = [\"cd0\"] is not allowed: at least one parameter that is not also fixed\n",
+            ],
         ),
     ] {
         let mut args = vec!["ident", "glider", f];
