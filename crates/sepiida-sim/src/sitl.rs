@@ -15,7 +15,6 @@ use sepiida_fsw::hal::{
 use sepiida_fsw::params::Registry;
 use sepiida_fsw::{CycleRecord, FlightSoftware, Mission, Mode};
 use sepiida_model::{Commands, ModelOptions, Plant, State, Vehicle, idx};
-use thiserror::Error;
 
 /// A fault to inject.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -64,26 +63,21 @@ pub struct FaultAt {
     pub at_s: f64,
 }
 
-/// A `--inject` argument that could not be understood.
-#[derive(Debug, Error, Clone, PartialEq)]
-#[error("`{text}` is not a fault injection: {why} (write FAULT@SECONDS, FAULT one of {faults})")]
-pub struct FaultParseError {
-    text: String,
-    why: String,
-    faults: String,
-}
+/// A `--inject` argument that could not be understood, in the one form of an invalid
+/// input: `` `--inject` = "lek@3" is not allowed: FAULT@SECONDS, FAULT one of "leak", … ``.
+pub type FaultParseError = sepiida_model::validate::Invalid;
 
 impl std::str::FromStr for FaultAt {
     type Err = FaultParseError;
     fn from_str(text: &str) -> Result<Self, Self::Err> {
-        let err = |why: &str| FaultParseError {
-            text: text.to_string(),
-            why: why.to_string(),
-            faults: Fault::ALL
-                .iter()
-                .map(|f| f.0)
-                .collect::<Vec<_>>()
-                .join(", "),
+        let names: Vec<String> = Fault::ALL.iter().map(|f| format!("\"{}\"", f.0)).collect();
+        let err = |why: &str| {
+            FaultParseError::new(
+                "--inject",
+                sepiida_model::validate::quoted(text),
+                format!("FAULT@SECONDS, FAULT one of {}", names.join(", ")),
+            )
+            .because(why)
         };
         let (name, at) = text.split_once('@').ok_or_else(|| err("no '@'"))?;
         let fault = Fault::ALL

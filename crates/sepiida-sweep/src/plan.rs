@@ -40,10 +40,17 @@ impl Shard {
 }
 
 impl std::str::FromStr for Shard {
-    type Err = String;
+    type Err = sepiida_model::validate::Invalid;
     /// `i/N`, e.g. `3/8`, with 0 ≤ i < N.
-    fn from_str(s: &str) -> Result<Self, String> {
-        let shape = || format!("{s:?}: a shard is i/N with 0 ≤ i < N, e.g. 0/4");
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let shape = || {
+            sepiida_model::validate::Invalid::new(
+                "shard",
+                sepiida_model::validate::quoted(s),
+                "i/N with 0 ≤ i < N",
+            )
+            .because("e.g. 0/4")
+        };
         let (i, n) = s.split_once('/').ok_or_else(shape)?;
         let (index, count): (u64, u64) = (
             i.trim().parse().map_err(|_| shape())?,

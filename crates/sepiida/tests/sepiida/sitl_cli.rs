@@ -225,10 +225,12 @@ fn an_unknown_fault_is_refused_with_the_list_of_faults() {
         &dir,
     );
     assert!(
-        e.contains("`lek@3` is not a fault injection: unknown fault"),
+        e.contains(
+            "`--inject` = \"lek@3\" is not allowed: FAULT@SECONDS, FAULT one of \"leak\", \
+             \"pressure-fail\", \"imu-freeze\""
+        ) && e.contains("(unknown fault)\n"),
         "{e}"
     );
-    assert!(e.contains("leak, pressure-fail, imu-freeze"), "{e}");
 }
 
 #[test]
