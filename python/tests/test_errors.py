@@ -70,3 +70,16 @@ def test_builtin_scenario_names_are_listed():
         "fig21-pwm-cycle",
         "glide-30deg",
     ]
+
+
+def test_a_bad_lifting_surface_is_refused_by_trim_and_simulate_alike(repo, tmp_path):
+    # The hull tool's tables are the model's to check: every command refuses them alike.
+    path = edited_vehicle(repo, tmp_path, "span_mm = 163.7", "span_mm = -10.0")
+    for call in (lambda: sepiida.trim(-30.0, 0.3, path), lambda: sepiida.simulate(vehicle=path)):
+        with pytest.raises(ValueError) as e:
+            call()
+        msg = str(e.value)
+        assert (
+            f"vehicle file {path}: `lifting_surface[0].span_mm` = -10 is not allowed: (0, 10000] mm"
+            in msg
+        ), msg
