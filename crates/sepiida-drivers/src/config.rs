@@ -40,8 +40,8 @@ pub enum ConfigError {
     Invalid {
         /// The path.
         file: String,
-        /// The key, the value and what is allowed.
-        invalid: Invalid,
+        /// The key, the value and what is allowed (boxed: the error stays small).
+        invalid: Box<Invalid>,
     },
 }
 
@@ -286,7 +286,7 @@ impl Checker<'_> {
     fn wrap(&self, invalid: Invalid) -> ConfigError {
         ConfigError::Invalid {
             file: self.file.to_string(),
-            invalid,
+            invalid: Box::new(invalid),
         }
     }
 
