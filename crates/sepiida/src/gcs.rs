@@ -20,6 +20,7 @@ use anyhow::anyhow;
 use clap::{Args, Subcommand};
 use sepiida_link::mavlink::dialects::common::MavResult;
 use sepiida_link::{Command, GcsError, ParamGet, ParamList, ParamSet, Retry, StatusText};
+use sepiida_model::validate::{End, Invalid, check};
 
 use crate::failure::Failure;
 use session::{Endpoints, Session};
@@ -238,14 +239,14 @@ pub fn run(a: GcsArgs) -> Result<ExitCode, Failure> {
 }
 
 fn dispatch(a: GcsArgs) -> Result<(), Fail> {
-    if !(a.timeout.is_finite() && a.timeout > 0.0) {
-        return Err(Fail::bad_input(anyhow!(
-            "--timeout {}: must be a positive number of seconds",
-            a.timeout
-        )));
-    }
+    let seconds = |option: &str, v: f64| {
+        check(option, v, End::Open(0.0), End::Open(f64::INFINITY), "s").map_err(Fail::bad_input)
+    };
+    seconds("--timeout", a.timeout)?;
     if a.retries == 0 {
-        return Err(Fail::bad_input(anyhow!("--retries 0: at least one try")));
+        return Err(Fail::bad_input(
+            Invalid::new("--retries", 0, "at least 1").because("at least one try"),
+        ));
     }
     let ep = Endpoints {
         vehicle: a.vehicle,
@@ -297,12 +298,9 @@ fn status(ep: &Endpoints) -> Result<(), Fail> {
 }
 
 fn watch(ep: &Endpoints, for_s: Option<f64>) -> Result<(), Fail> {
-    if let Some(f) = for_s
-        && !(f.is_finite() && f > 0.0)
-    {
-        return Err(Fail::bad_input(anyhow!(
-            "--for {f}: must be a positive number of seconds"
-        )));
+    if let Some(f) = for_s {
+        check("--for", f, End::Open(0.0), End::Open(f64::INFINITY), "s")
+            .map_err(Fail::bad_input)?;
     }
     let mut s = Session::open(ep)?;
     let window = s.heartbeat_window_s();

@@ -683,3 +683,34 @@ fn usage_errors_end_with_the_exit_status_line() {
         assert!(!stdout(&o).is_empty(), "{args:?}");
     }
 }
+
+#[test]
+fn command_line_values_are_refused_in_the_one_form() {
+    let dir = Scratch::new("values");
+    for (args, message) in [
+        (
+            &["gcs", "--timeout", "0", "status"][..],
+            "error: `--timeout` = 0 is not allowed: (0, ∞) s\n",
+        ),
+        (
+            &["gcs", "--retries", "0", "status"][..],
+            "error: `--retries` = 0 is not allowed: at least 1 (at least one try)\n",
+        ),
+        (
+            &["trim", "--glide-angle", "-30", "--speed", "20"][..],
+            "error: `--speed` = 20 is not allowed: (0, 10] m/s\n",
+        ),
+        (
+            &["hull", "--depth", "-5", "--no-plots"][..],
+            "error: `--depth` = -5 is not allowed: (0, ∞) m\n",
+        ),
+    ] {
+        let o = sepiida(args, dir.path());
+        assert_status(&o, 2);
+        let e = stderr(&o);
+        assert!(
+            e.starts_with(message) && e.ends_with(STATUS_2),
+            "{args:?}: {e}"
+        );
+    }
+}
