@@ -66,10 +66,12 @@ impl FlightSeries {
             if let Some(i) = col.iter().position(|v| !(*v >= lo && *v <= hi)) {
                 return Err(GliderError::Series {
                     series: self.name.clone(),
-                    why: format!(
-                        "{field}[{i}] = {} is outside the allowed range [{lo}, {hi}] (or not a number)",
-                        col[i]
-                    ),
+                    why: sepiida_model::validate::Invalid::new(
+                        format!("{field}[{i}]"),
+                        col[i],
+                        format!("[{lo}, {hi}]"),
+                    )
+                    .to_string(),
                 });
             }
         }
