@@ -333,9 +333,16 @@ mod tests {
             (f64::NEG_INFINITY, 30.0)
         );
         let e = parse_window("--depth", "30..10").unwrap_err().to_string();
-        assert!(e.contains("--depth") && e.contains("below"), "{e}");
+        assert_eq!(
+            e,
+            "`--depth` = \"30..10\" is not allowed: MIN..MAX with MIN < MAX, in m (either side \
+             may be left open, e.g. 10..30 or 5..)"
+        );
         let e = parse_window("--depth", "ten").unwrap_err().to_string();
-        assert!(e.contains("MIN..MAX"), "{e}");
+        assert!(
+            e.starts_with("`--depth` = \"ten\" is not allowed: MIN..MAX"),
+            "{e}"
+        );
     }
 
     #[test]
@@ -352,12 +359,15 @@ mod tests {
         let e = parse_assignment("--fix", "hd_a=0.003", &f)
             .unwrap_err()
             .to_string();
-        assert!(e.contains("not a parameter") && e.contains("cd0"), "{e}");
+        assert!(
+            e.starts_with("`--fix` = \"hd_a\" is not allowed: one of ") && e.contains("\"cd0\""),
+            "{e}"
+        );
         let e = parse_assignment("--fix", "wings=2", &f)
             .unwrap_err()
             .to_string();
         assert!(
-            e.contains("unknown parameter") && e.contains("allowed"),
+            e.starts_with("`--fix` = \"wings\" is not allowed: one of \"volume_m3\""),
             "{e}"
         );
     }

@@ -68,7 +68,10 @@ async fn parameters_commands_and_missions_reach_the_vehicle_and_its_refusals_com
     assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY, "{text}");
     let j = json(&text);
     assert!(
-        j["reason"].as_str().unwrap().contains("allowed [0, 2]"),
+        j["reason"]
+            .as_str()
+            .unwrap()
+            .contains("`PIT_KP` = 9 is not allowed: [0, 2] m/rad"),
         "{text}"
     );
     assert_eq!(j["kept"], 0.35, "{text}");

@@ -102,15 +102,13 @@ mod tests {
                 value: 0.4
             })
         );
-        assert!(
-            parse_param_set("PIT_KP")
-                .unwrap_err()
-                .contains("NAME=VALUE")
+        assert_eq!(
+            parse_param_set("PIT_KP").unwrap_err(),
+            "`--param` = \"PIT_KP\" is not allowed: NAME=VALUE (e.g. PIT_KP=0.4)"
         );
-        assert!(
-            parse_param_set("PIT_KP=high")
-                .unwrap_err()
-                .contains("not a number")
+        assert_eq!(
+            parse_param_set("PIT_KP=high").unwrap_err(),
+            "`--param` = \"PIT_KP=high\" is not allowed: NAME=VALUE with VALUE a number"
         );
     }
 

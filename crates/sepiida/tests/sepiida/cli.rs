@@ -621,7 +621,11 @@ fn trim_with_a_negative_speed_reaches_the_solver() {
         dir.path(),
     );
     assert_status(&o, 2);
-    assert!(stderr(&o).contains("out of range"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).starts_with("error: `--speed` = -0.3 is not allowed: (0, 10] m/s\n"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 // ---------------------------------------------------------------------------------------

@@ -82,8 +82,12 @@ fn tune_a_gain_fly_a_mission_watch_it_abort_it_and_read_the_log_back() {
     let get = ok(&fly.gcs(&["param", "get", "PIT_KP"], &dir));
     assert_eq!(get.trim(), "PIT_KP = 0.35");
     let refused = fails_with(&fly.gcs(&["param", "set", "PIT_KP", "9"], &dir), 2);
-    assert!(refused.contains("allowed [0, 2]"), "{refused}");
-    assert!(refused.contains("it stays 0.35"), "{refused}");
+    assert!(
+        refused.contains(
+            "error: PIT_KP not set to 9: `PIT_KP` = 9 is not allowed: [0, 2] m/rad; it stays 0.35\n"
+        ),
+        "{refused}"
+    );
     let list = ok(&fly.gcs(&["param", "list"], &dir));
     let count = format!("{} parameters", sepiida_fsw::params::SPECS.len());
     assert!(list.contains(&count), "{list}");
