@@ -31,17 +31,8 @@ pub enum MissionError {
         /// The parser's error (shown in this message, so not also a `source`).
         parse: Box<toml::de::Error>,
     },
-    /// A step without a kind, or whose kind is not a string.
-    #[error("step[{index}]{}: {problem}", at_line(*.line))]
-    StepKind {
-        /// Index in the mission.
-        index: usize,
-        /// Line of its `[[step]]` header.
-        line: Option<usize>,
-        /// What is wrong.
-        problem: String,
-    },
-    /// A value out of range or inconsistent with the vehicle or the parameters.
+    /// A value out of range or inconsistent with the vehicle or the parameters, or a step
+    /// kind that is missing or not one of those known.
     #[error(transparent)]
     Invalid(#[from] Invalid),
 }
@@ -280,21 +271,36 @@ const CM3: f64 = 1e-6;
 /// Step `i` of the file, typed; errors name the step, its line, its kind and the key.
 fn read_step(i: usize, mut table: toml::Table, text: &str) -> Result<StepFile, MissionError> {
     let line = step_line(text, i);
+    // An unknown, missing or mistyped kind is an invalid input in the one form; a known
+    // kind's table is the parser's to check, with its line.
+    let kind_key = format!("step[{i}].kind");
     let kind = match table.remove("kind") {
-        Some(toml::Value::String(kind)) => kind,
-        Some(other) => {
-            return Err(MissionError::StepKind {
-                index: i,
+        Some(toml::Value::String(kind)) if STEP_KINDS.contains(&kind.as_str()) => kind,
+        Some(toml::Value::String(other)) => {
+            return Err(invalid_at_line(
+                Invalid::one_of(kind_key, &other, &STEP_KINDS),
                 line,
-                problem: format!("`kind` = {other} is not a step kind (a string, e.g. \"yo\")"),
-            });
+            ));
+        }
+        Some(other) => {
+            return Err(invalid_at_line(
+                Invalid::new(
+                    kind_key,
+                    other,
+                    format!("one of \"{}\"", STEP_KINDS.join("\", \"")),
+                ),
+                line,
+            ));
         }
         None => {
-            return Err(MissionError::StepKind {
-                index: i,
+            return Err(invalid_at_line(
+                Invalid::new(
+                    kind_key,
+                    "nothing",
+                    format!("one of \"{}\"", STEP_KINDS.join("\", \"")),
+                ),
                 line,
-                problem: "missing field `kind`".into(),
-            });
+            ));
         }
     };
     let tagged: toml::Table = [(kind.clone(), toml::Value::Table(table))]
@@ -308,6 +314,27 @@ fn read_step(i: usize, mut table: toml::Table, text: &str) -> Result<StepFile, M
             kind,
             parse: Box::new(parse),
         })
+}
+
+/// The step kinds a file may name, as it writes them (the variants of `StepFile`).
+const STEP_KINDS: [&str; 9] = [
+    "pwm_staircase",
+    "mass_steps",
+    "pwm_cycle",
+    "hold_pitch",
+    "pitch_sine",
+    "dive",
+    "yo",
+    "surface",
+    "wait",
+];
+
+/// An invalid step kind, with the line of its `[[step]]` as the why.
+fn invalid_at_line(e: Invalid, line: Option<usize>) -> MissionError {
+    MissionError::Invalid(match line {
+        Some(l) => e.because(format!("the [[step]] of line {l}")),
+        None => e,
+    })
 }
 
 /// The line (from 1) of the `i`-th `[[step]]` header, when the steps are written as tables.

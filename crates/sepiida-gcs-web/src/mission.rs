@@ -99,7 +99,7 @@ fn problem(text: &str, e: &MissionError) -> Problem {
             key: None,
             message,
         },
-        MissionError::Step { index, line, .. } | MissionError::StepKind { index, line, .. } => {
+        MissionError::Step { index, line, .. } => {
             let key = format!("step[{index}]");
             Problem {
                 line: line.or_else(|| locate(text, &key)),

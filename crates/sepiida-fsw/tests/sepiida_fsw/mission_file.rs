@@ -108,9 +108,11 @@ fn syntax_and_key_errors() {
     let e = check(&with("period_s = 60.0", "periode_s = 60.0")).unwrap_err();
     assert!(e.contains("unknown field `periode_s`"), "{e}");
     let e = check(&with("kind = \"wait\"", "kind = \"loiter\"")).unwrap_err();
-    assert!(
-        e.contains("unknown variant `loiter`") && e.contains("`yo`"),
-        "{e}"
+    assert_eq!(
+        e,
+        "`step[7].kind` = \"loiter\" is not allowed: one of \"pwm_staircase\", \"mass_steps\", \
+         \"pwm_cycle\", \"hold_pitch\", \"pitch_sine\", \"dive\", \"yo\", \"surface\", \"wait\" \
+         (the [[step]] of line 55)"
     );
     let e = check(&with(
         "controller = \"model\"\n\n[[step]]\nkind = \"yo\"",
