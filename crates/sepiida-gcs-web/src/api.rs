@@ -21,6 +21,7 @@ use sepiida_link::{
     Command, FtpDownload, FtpList, FtpUpload, GcsError, ParamEntry, ParamList, ParamSet, StatusText,
 };
 use sepiida_model::Vehicle;
+use sepiida_model::validate::{Invalid, quoted, within};
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 use tokio::sync::Semaphore;
@@ -368,23 +369,33 @@ pub async fn set_param(
         Ok(b) => b,
         Err(e) => return bad_json(e),
     };
+    const SET: &str = "POST /api/params/set";
     if !valid_param_name(&req.name) {
+        let name: String = req.name.chars().take(40).collect();
         return fail(
             StatusCode::BAD_REQUEST,
-            format!(
-                "`{}` is not a parameter name (1–16 of A–Z, 0–9, _)",
-                req.name.chars().take(40).collect::<String>()
-            ),
+            Invalid::new(
+                "name",
+                quoted(&name),
+                "a parameter name, 1–16 of A–Z, 0–9 and _",
+            )
+            .at(SET)
+            .to_string(),
         );
     }
     // MAVLink carries a 32-bit float: a value that does not fit would arrive as infinity.
     if !(req.value.is_finite() && req.value.abs() <= f32::MAX as f64) {
         return fail(
             StatusCode::BAD_REQUEST,
-            format!(
-                "{} = {}: not a number a parameter can hold",
-                req.name, req.value
-            ),
+            // 1e300 as written, not its 301 digits.
+            Invalid::new(
+                "value",
+                format!("{:e}", req.value),
+                "a finite number within ±3.4e38",
+            )
+            .because("a parameter travels as a 32-bit float")
+            .at(SET)
+            .to_string(),
         );
     }
     if !app.buckets.write.take() {
@@ -853,7 +864,7 @@ pub async fn download_log(
     if !logs::valid_name(&name) {
         return fail(
             StatusCode::BAD_REQUEST,
-            "not a log name (as the list shows them, e.g. flight-1.mcap)",
+            not_a_log_name("POST /api/logs/download", &name),
         );
     }
     if !app.buckets.write.take() {
@@ -988,9 +999,21 @@ async fn download_to(app: &Arc<App>, name: &str, path: &std::path::Path) -> Resu
     Ok(bytes.len() as u64)
 }
 
+/// A log name the request gave that the list would never show, in the one form.
+fn not_a_log_name(request: &str, name: &str) -> String {
+    let name: String = name.chars().take(80).collect();
+    Invalid::new("name", quoted(&name), "a log name as the list shows them")
+        .because("e.g. flight-1.mcap")
+        .at(request)
+        .to_string()
+}
+
 fn local_log(app: &App, name: &str) -> Result<std::path::PathBuf, Answer> {
     if !logs::valid_name(name) {
-        return Err(fail(StatusCode::BAD_REQUEST, "not a log name"));
+        return Err(fail(
+            StatusCode::BAD_REQUEST,
+            not_a_log_name("GET /api/logs/…/{name}", name),
+        ));
     }
     let path = app.logs.path(name);
     if !path.is_file() {
@@ -1066,12 +1089,8 @@ pub async fn ws(
         Ok(Query(q)) => q.history_s.unwrap_or(300.0),
         Err(e) => return fail(StatusCode::BAD_REQUEST, e.body_text()).into_response(),
     };
-    if !(history_s.is_finite() && (0.0..=MAX_HISTORY_S).contains(&history_s)) {
-        return fail(
-            StatusCode::BAD_REQUEST,
-            format!("history_s must be in [0, {MAX_HISTORY_S}]"),
-        )
-        .into_response();
+    if let Err(e) = within("history_s", history_s, 0.0, MAX_HISTORY_S, "s") {
+        return fail(StatusCode::BAD_REQUEST, e.at("GET /ws").to_string()).into_response();
     }
     if !app.buckets.connect.take() {
         return too_fast("connection").into_response();

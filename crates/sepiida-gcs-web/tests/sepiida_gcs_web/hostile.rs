@@ -237,3 +237,39 @@ async fn a_websocket_from_another_origin_or_asking_too_much_is_refused() {
         .unwrap_err();
     assert!(e.to_string().contains("400"), "{e}");
 }
+
+#[tokio::test]
+async fn invalid_request_values_are_refused_in_the_one_form() {
+    let (_, r) = app(false).await;
+    for (path, body, reason) in [
+        (
+            "/api/params/set",
+            r#"{"name":"../../etc","value":1}"#,
+            "POST /api/params/set: `name` = \"../../etc\" is not allowed: a parameter name, 1–16 \
+             of A–Z, 0–9 and _",
+        ),
+        (
+            "/api/params/set",
+            r#"{"name":"PIT_KP","value":1e300}"#,
+            "POST /api/params/set: `value` = 1e300 is not allowed: a finite \
+             number within ±3.4e38 (a parameter travels as a 32-bit float)",
+        ),
+        (
+            "/api/logs/download",
+            r#"{"name":"../../secret"}"#,
+            "POST /api/logs/download: `name` = \"../../secret\" is not allowed: a log name as the \
+             list shows them (e.g. flight-1.mcap)",
+        ),
+    ] {
+        let (s, text) = send(&r, post(path, body)).await;
+        assert_eq!(s, StatusCode::BAD_REQUEST, "{path} {body}: {text}");
+        assert_eq!(json(&text)["reason"], reason, "{text}");
+    }
+    let (s, text) = send(&r, get("/api/logs/plot/..")).await;
+    assert_eq!(s, StatusCode::BAD_REQUEST, "{text}");
+    assert_eq!(
+        json(&text)["reason"],
+        "GET /api/logs/…/{name}: `name` = \"..\" is not allowed: a log name as the list shows \
+         them (e.g. flight-1.mcap)"
+    );
+}
