@@ -3,9 +3,9 @@
 //! error names the spec file, the field and what is allowed, in the one form of an invalid
 //! input (`sepiida_model::validate`).
 //!
-//! The spec as written is [`file`]; a parameter's values and distribution are checked in
-//! [`values`], its key path in [`keys`]; this file holds the checked types and the order of
-//! the checks.
+//! The spec as written is `spec/file.rs`; a parameter's values and distribution are checked
+//! in `spec/values.rs`, its key path in `spec/keys.rs`; this file holds the checked types and
+//! the order of the checks.
 
 mod file;
 mod keys;
