@@ -42,8 +42,8 @@ pub enum ConfigError {
     Invalid {
         /// The path.
         file: String,
-        /// The key, the value and what is allowed.
-        invalid: Invalid,
+        /// The key, the value and what is allowed (boxed: the error stays small).
+        invalid: Box<Invalid>,
     },
 }
 
@@ -288,7 +288,7 @@ impl Checker<'_> {
     fn wrap(&self, invalid: Invalid) -> ConfigError {
         ConfigError::Invalid {
             file: self.file.to_string(),
-            invalid,
+            invalid: Box::new(invalid),
         }
     }
 

@@ -23,6 +23,7 @@
 #![warn(missing_docs)]
 
 pub mod dynamics;
+pub mod hull_design;
 pub mod hydro;
 pub mod real;
 pub mod trim;

@@ -28,17 +28,8 @@ pub enum MissionError {
         /// The parser's error (shown in this message, so not also a `source`).
         parse: Box<toml::de::Error>,
     },
-    /// A step without a kind, or whose kind is not a string.
-    #[error("step[{index}]{}: {problem}", at_line(*.line))]
-    StepKind {
-        /// Index in the mission.
-        index: usize,
-        /// Line of its `[[step]]` header.
-        line: Option<usize>,
-        /// What is wrong.
-        problem: String,
-    },
-    /// A value out of range or inconsistent with the vehicle or the parameters.
+    /// A value out of range or inconsistent with the vehicle or the parameters, or a step
+    /// kind that is missing or not one of those known.
     #[error(transparent)]
     Invalid(#[from] Invalid),
 }
@@ -149,22 +140,25 @@ const CM3: f64 = 1e-6;
 /// Step `i` of the file, typed; errors name the step, its line, its kind and the key.
 fn read_step(i: usize, mut table: toml::Table, text: &str) -> Result<StepFile, MissionError> {
     let line = step_line(text, i);
+    // An unknown, missing or mistyped kind is an invalid input in the one form; a known
+    // kind's table is the parser's to check, with its line.
+    let kind_key = format!("step[{i}].kind");
+    let kinds = StepKind::ALL.map(StepKind::file_name);
+    // Not a string, or absent: the value as written, against the same set.
+    let not_a_kind = |value: String| Invalid {
+        value,
+        ..Invalid::one_of(kind_key.clone(), "", &kinds)
+    };
     let kind = match table.remove("kind") {
-        Some(toml::Value::String(kind)) => kind,
-        Some(other) => {
-            return Err(MissionError::StepKind {
-                index: i,
+        Some(toml::Value::String(kind)) if kinds.contains(&kind.as_str()) => kind,
+        Some(toml::Value::String(other)) => {
+            return Err(invalid_at_line(
+                Invalid::one_of(kind_key, &other, &kinds),
                 line,
-                problem: format!("`kind` = {other} is not a step kind (a string, e.g. \"yo\")"),
-            });
+            ));
         }
-        None => {
-            return Err(MissionError::StepKind {
-                index: i,
-                line,
-                problem: "missing field `kind`".into(),
-            });
-        }
+        Some(other) => return Err(invalid_at_line(not_a_kind(other.to_string()), line)),
+        None => return Err(invalid_at_line(not_a_kind("nothing".into()), line)),
     };
     let tagged: toml::Table = [(kind.clone(), toml::Value::Table(table))]
         .into_iter()
@@ -177,6 +171,14 @@ fn read_step(i: usize, mut table: toml::Table, text: &str) -> Result<StepFile, M
             kind,
             parse: Box::new(parse),
         })
+}
+
+/// An invalid step kind, with the line of its `[[step]]` as the why.
+fn invalid_at_line(e: Invalid, line: Option<usize>) -> MissionError {
+    MissionError::Invalid(match line {
+        Some(l) => e.because(format!("the [[step]] of line {l}")),
+        None => e,
+    })
 }
 
 /// The line (from 1) of the `i`-th `[[step]]` header, when the steps are written as tables.

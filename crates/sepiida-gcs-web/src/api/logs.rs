@@ -10,6 +10,7 @@ use axum::http::{StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use sepiida_link::ftp::{LOG_DIR, MAX_DATA};
 use sepiida_link::{FtpDownload, FtpList};
+use sepiida_model::validate::{Invalid, quoted};
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 use std::sync::Arc;
@@ -104,7 +105,7 @@ pub async fn download_log(
     if !logs::valid_name(&name) {
         return fail(
             StatusCode::BAD_REQUEST,
-            "not a log name (as the list shows them, e.g. flight-1.mcap)",
+            not_a_log_name("POST /api/logs/download", &name),
         );
     }
     if !app.buckets.write.take() {
@@ -242,9 +243,21 @@ async fn download_to(app: &Arc<App>, name: &str, path: &std::path::Path) -> Resu
     Ok(bytes.len() as u64)
 }
 
+/// A log name the request gave that the list would never show, in the one form.
+fn not_a_log_name(request: &str, name: &str) -> String {
+    let name: String = name.chars().take(80).collect();
+    Invalid::new("name", quoted(&name), "a log name as the list shows them")
+        .because("e.g. flight-1.mcap")
+        .at(request)
+        .to_string()
+}
+
 fn local_log(app: &App, name: &str) -> Result<std::path::PathBuf, Answer> {
     if !logs::valid_name(name) {
-        return Err(fail(StatusCode::BAD_REQUEST, "not a log name"));
+        return Err(fail(
+            StatusCode::BAD_REQUEST,
+            not_a_log_name("GET /api/logs/…/{name}", name),
+        ));
     }
     let path = app.logs.path(name);
     if !path.is_file() {

@@ -8,6 +8,7 @@ use axum::extract::{Query, State};
 use axum::http::StatusCode;
 use sepiida_fsw::params::{ParamKind, Registry};
 use sepiida_link::{GcsError, ParamList, ParamSet};
+use sepiida_model::validate::{Invalid, quoted};
 use serde::Deserialize;
 use serde_json::json;
 use std::sync::Arc;
@@ -96,23 +97,33 @@ pub async fn set_param(
         Ok(b) => b,
         Err(e) => return bad_json(e),
     };
+    const SET: &str = "POST /api/params/set";
     if !valid_param_name(&req.name) {
+        let name: String = req.name.chars().take(40).collect();
         return fail(
             StatusCode::BAD_REQUEST,
-            format!(
-                "`{}` is not a parameter name (1–16 of A–Z, 0–9, _)",
-                req.name.chars().take(40).collect::<String>()
-            ),
+            Invalid::new(
+                "name",
+                quoted(&name),
+                "a parameter name, 1–16 of A–Z, 0–9 and _",
+            )
+            .at(SET)
+            .to_string(),
         );
     }
     // MAVLink carries a 32-bit float: a value that does not fit would arrive as infinity.
     if !(req.value.is_finite() && req.value.abs() <= f32::MAX as f64) {
         return fail(
             StatusCode::BAD_REQUEST,
-            format!(
-                "{} = {}: not a number a parameter can hold",
-                req.name, req.value
-            ),
+            // 1e300 as written, not its 301 digits.
+            Invalid::new(
+                "value",
+                format!("{:e}", req.value),
+                "a finite number within ±3.4e38",
+            )
+            .because("a parameter travels as a 32-bit float")
+            .at(SET)
+            .to_string(),
         );
     }
     if !app.buckets.write.take() {

@@ -7,6 +7,7 @@ use axum::extract::ws::{CloseFrame, Message, WebSocket, WebSocketUpgrade};
 use axum::extract::{Query, State};
 use axum::http::StatusCode;
 use axum::response::{IntoResponse, Response};
+use sepiida_model::validate::within;
 use serde::Deserialize;
 use serde_json::json;
 use std::sync::Arc;
@@ -31,12 +32,8 @@ pub async fn ws(
         Ok(Query(q)) => q.history_s.unwrap_or(300.0),
         Err(e) => return fail(StatusCode::BAD_REQUEST, e.body_text()).into_response(),
     };
-    if !(history_s.is_finite() && (0.0..=MAX_HISTORY_S).contains(&history_s)) {
-        return fail(
-            StatusCode::BAD_REQUEST,
-            format!("history_s must be in [0, {MAX_HISTORY_S}]"),
-        )
-        .into_response();
+    if let Err(e) = within("history_s", history_s, 0.0, MAX_HISTORY_S, "s") {
+        return fail(StatusCode::BAD_REQUEST, e.at("GET /ws").to_string()).into_response();
     }
     if !app.buckets.connect.take() {
         return too_fast("connection").into_response();

@@ -644,7 +644,11 @@ fn trim_with_a_negative_speed_reaches_the_solver() {
         dir.path(),
     );
     assert_status(&o, 2);
-    assert!(stderr(&o).contains("out of range"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).starts_with("error: `--speed` = -0.3 is not allowed: (0, 10] m/s\n"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 // ---------------------------------------------------------------------------------------
@@ -670,4 +674,70 @@ fn scenarios_lists_the_paper_files() {
         text.contains("`sepiida simulate fig18-mass-steps`"),
         "{text}"
     );
+}
+
+// ---------------------------------------------------------------------------------------
+// clap's usage errors end as every other failure does
+
+const STATUS_2: &str = "exit status 2: an input file or argument is invalid (the error above)\n";
+
+#[test]
+fn usage_errors_end_with_the_exit_status_line() {
+    let dir = Scratch::new("usage");
+    for args in [
+        &["trim", "--glide-angle", "-30", "--speed", "0.3", "--nope"][..],
+        &["trim", "--glide-angle", "-30"][..],
+        &["trim", "--glide-angle", "-30", "--speed", "fast"][..],
+        &["sitl", "x.toml", "--param", "PIT_KP"][..],
+        &["no-such-command"][..],
+    ] {
+        let o = sepiida(args, dir.path());
+        assert_status(&o, 2);
+        let e = stderr(&o);
+        // Clap's own message first, then the one last line.
+        assert!(e.starts_with("error: "), "{args:?}: {e}");
+        assert!(
+            e.contains("For more information, try '--help'."),
+            "{args:?}: {e}"
+        );
+        assert!(e.ends_with(&format!("\n{STATUS_2}")), "{args:?}: {e}");
+        assert_eq!(e.matches("exit status").count(), 1, "{args:?}: {e}");
+    }
+    for args in [&["--help"][..], &["trim", "--help"][..], &["--version"][..]] {
+        let o = sepiida(args, dir.path());
+        assert_status(&o, 0);
+        assert!(!stderr(&o).contains("exit status"), "{args:?}");
+        assert!(!stdout(&o).is_empty(), "{args:?}");
+    }
+}
+
+#[test]
+fn command_line_values_are_refused_in_the_one_form() {
+    let dir = Scratch::new("values");
+    for (args, message) in [
+        (
+            &["gcs", "--timeout", "0", "status"][..],
+            "error: `--timeout` = 0 is not allowed: (0, ∞) s\n",
+        ),
+        (
+            &["gcs", "--retries", "0", "status"][..],
+            "error: `--retries` = 0 is not allowed: at least 1 (at least one try)\n",
+        ),
+        (
+            &["trim", "--glide-angle", "-30", "--speed", "20"][..],
+            "error: `--speed` = 20 is not allowed: (0, 10] m/s\n",
+        ),
+        (
+            &["hull", "--depth", "-5", "--no-plots"][..],
+            "error: `--depth` = -5 is not allowed: (0, ∞) m\n",
+        ),
+    ] {
+        let o = sepiida(args, dir.path());
+        assert_status(&o, 2);
+        let e = stderr(&o);
+        assert!(
+            e.starts_with(message) && e.ends_with(STATUS_2),
+            "{args:?}: {e}"
+        );
+    }
 }

@@ -225,10 +225,12 @@ fn an_unknown_fault_is_refused_with_the_list_of_faults() {
         &dir,
     );
     assert!(
-        e.contains("`lek@3` is not a fault injection: unknown fault"),
+        e.contains(
+            "`--inject` = \"lek@3\" is not allowed: FAULT@SECONDS, FAULT one of \"leak\", \
+             \"pressure-fail\", \"imu-freeze\""
+        ) && e.contains("(unknown fault)\n"),
         "{e}"
     );
-    assert!(e.contains("leak, pressure-fail, imu-freeze"), "{e}");
 }
 
 #[test]
@@ -238,16 +240,18 @@ fn an_out_of_range_param_names_the_parameter_and_its_range() {
         &["sitl", &mission("yo-2-8m.toml"), "--param", "PIT_KP=9"],
         &dir,
     );
-    assert!(e.contains("--param PIT_KP=9"), "{e}");
     assert!(
-        e.contains("`PIT_KP` = 9 refused: allowed [0, 2] m/rad"),
+        e.starts_with("error: --param: `PIT_KP` = 9 is not allowed: [0, 2] m/rad\n"),
         "{e}"
     );
     let e = refused(
         &["sitl", &mission("yo-2-8m.toml"), "--param", "PIT_KP"],
         &dir,
     );
-    assert!(e.contains("NAME=VALUE"), "{e}");
+    assert!(
+        e.contains("`--param` = \"PIT_KP\" is not allowed: NAME=VALUE (e.g. PIT_KP=0.4)"),
+        "{e}"
+    );
     assert!(!dir.join("out").exists(), "nothing written for a bad input");
 }
 
@@ -259,8 +263,12 @@ fn a_bad_parameter_file_is_named() {
         &["sitl", &mission("yo-2-8m.toml"), "--params", "p.toml"],
         &dir,
     );
-    assert!(e.starts_with("error: parameter file p.toml: "), "{e}");
-    assert!(e.contains("`WATER_RHO` = 1200 refused"), "{e}");
+    assert!(
+        e.starts_with(
+            "error: parameter file p.toml: `WATER_RHO` = 1200 is not allowed: [990, 1050] kg/m³\n"
+        ),
+        "{e}"
+    );
 }
 
 #[test]
@@ -368,7 +376,7 @@ fn a_refused_params_set_leaves_the_file_byte_identical() {
     fs::write(dir.join("p.toml"), text).unwrap();
     let e = refused(&["params", "set", "p.toml", "PIT_KP", "9"], &dir);
     assert!(
-        e.contains("`PIT_KP` = 9 refused: allowed [0, 2] m/rad"),
+        e.contains("`PIT_KP` = 9 is not allowed: [0, 2] m/rad"),
         "{e}"
     );
     assert!(e.contains("unchanged"), "{e}");
@@ -402,10 +410,18 @@ fn params_check_lists_every_refused_entry() {
         e.starts_with("error: parameter file bad.toml: 2 entries refused"),
         "{e}"
     );
-    // A range error names its line; the unknown name has none to give (FOO is line 2, but
-    // the refusal does not quote a key).
-    assert!(e.contains("\n  line 1: `PIT_KP` = 9 refused"), "{e}");
-    assert!(e.contains("\n  no parameter named `FOO`"), "{e}");
+    // Each refused entry names its line.
+    assert!(
+        e.contains("\n  line 1: `PIT_KP` = 9 is not allowed: [0, 2] m/rad\n"),
+        "{e}"
+    );
+    assert!(
+        e.contains(
+            "\n  line 2: `FOO` = 1 is not allowed: a flight-software parameter: see `sepiida \
+             params list`"
+        ),
+        "{e}"
+    );
 }
 
 #[test]
@@ -427,7 +443,13 @@ fn a_parameter_in_lower_case_gets_the_upper_case_name() {
         &["sitl", &mission("yo-2-8m.toml"), "--param", "pit_kp=0.3"],
         &dir,
     );
-    assert!(e.contains("no parameter named `pit_kp`"), "{e}");
+    assert!(
+        e.contains(
+            "error: --param: `pit_kp` = 0.3 is not allowed: a flight-software parameter: see \
+             `sepiida params list`\n"
+        ),
+        "{e}"
+    );
     assert!(
         e.contains("hint: parameter names are upper case: PIT_KP"),
         "{e}"
