@@ -105,7 +105,7 @@ async function main() {
   await kp.press("Enter");
   await page.waitForFunction(() => /refused/.test(document.querySelector('#param-table tr:has(input[name="PIT_KP"]) td.result').textContent), null, { timeout: 10000 });
   const refusal = await kpRow.locator("td.result").textContent();
-  if (!/allowed \[0, 2\]/.test(refusal) || !/stays 0\.35/.test(refusal)) throw new Error(`the refusal does not give the bounds and the kept value: ${refusal}`);
+  if (!/is not allowed: \[0, 2\]/.test(refusal) || !/stays 0\.35/.test(refusal)) throw new Error(`the refusal does not give the bounds and the kept value: ${refusal}`);
   if ((await kp.inputValue()) !== "0.35") throw new Error("the field does not show the kept value");
   await kpRow.scrollIntoViewIfNeeded();
   await shot("02-params-refused");
