@@ -316,7 +316,7 @@ def test_bad_files_are_named(tmp_path):
         sepiida.ident_glider(str(lone))
     with pytest.raises(ValueError, match="but the files are Slocum files"):
         sepiida.ident_glider(lone, family="seaglider")
-    with pytest.raises(ValueError, match=r"min_pitch_deg = 120"):
+    with pytest.raises(ValueError, match=r"`min_pitch_deg` = 120 is not allowed: \[0, 90\] deg"):
         # Settings are checked before a file is read.
         sepiida.ident_glider(lone, min_pitch_deg=120)
 
