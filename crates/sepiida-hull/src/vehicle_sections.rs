@@ -160,22 +160,27 @@ fn edge(e: PlateEdge) -> EdgeSupport {
     }
 }
 
+/// The material a checked `material` names; a custom one is called `custom_name` in reports.
+pub fn material_of(m: &HullMaterial, custom_name: &str) -> Material {
+    match *m {
+        HullMaterial::Aluminium6061T6 => Material::aluminium_6061_t6(),
+        HullMaterial::Custom {
+            yield_pa,
+            youngs_pa,
+            poisson,
+        } => Material {
+            name: custom_name.into(),
+            yield_pa,
+            youngs_pa,
+            poisson,
+        },
+    }
+}
+
 impl PressureHullSpec {
     /// The file's `[pressure_hull]`, as the model checked it.
     pub fn of(p: &PressureHullSection) -> Self {
-        let material = match p.material {
-            HullMaterial::Aluminium6061T6 => Material::aluminium_6061_t6(),
-            HullMaterial::Custom {
-                yield_pa,
-                youngs_pa,
-                poisson,
-            } => Material {
-                name: "the file's material".into(),
-                yield_pa,
-                youngs_pa,
-                poisson,
-            },
-        };
+        let material = material_of(&p.material, "the file's material");
         Self {
             material,
             wall_m: p.wall_m,

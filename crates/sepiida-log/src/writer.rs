@@ -96,12 +96,7 @@ impl Default for WriterOptions {
 struct Syncer {
     requests: Option<SyncSender<()>>,
     thread: Option<JoinHandle<()>>,
-    completed: Arc<AtomicU64>,
-    failed: Arc<AtomicU64>,
-    /// Syncs asked for (one per closed chunk), and how many of them the last completed sync
-    /// covered: every chunk closed before a sync starts is on the disk when it ends.
-    asked: Arc<AtomicU64>,
-    covered: Arc<AtomicU64>,
+    counts: Arc<SyncCounts>,
 }
 
 impl Syncer {
@@ -109,26 +104,15 @@ impl Syncer {
         // One pending request is enough: a sync that has not started yet covers every chunk
         // closed before it starts.
         let (tx, rx) = sync_channel::<()>(1);
-        let completed = Arc::new(AtomicU64::new(0));
-        let failed = Arc::new(AtomicU64::new(0));
-        let asked = Arc::new(AtomicU64::new(0));
-        let covered = Arc::new(AtomicU64::new(0));
-        let counts = SyncCounts {
-            done: completed.clone(),
-            bad: failed.clone(),
-            asked: asked.clone(),
-            covered: covered.clone(),
-        };
+        let counts = Arc::new(SyncCounts::default());
+        let shared = counts.clone();
         let thread = std::thread::Builder::new()
             .name("log-fsync".into())
-            .spawn(move || Self::run(file, interval, rx, &counts))?;
+            .spawn(move || Self::run(file, interval, rx, &shared))?;
         Ok(Syncer {
             requests: Some(tx),
             thread: Some(thread),
-            completed,
-            failed,
-            asked,
-            covered,
+            counts,
         })
     }
 
@@ -157,7 +141,7 @@ impl Syncer {
     }
 
     fn request(&self) {
-        self.asked.fetch_add(1, Ordering::SeqCst);
+        self.counts.asked.fetch_add(1, Ordering::SeqCst);
         if let Some(tx) = &self.requests {
             // Full: a sync is already pending and will cover this chunk too.
             let _ = tx.try_send(());
@@ -179,12 +163,15 @@ impl Drop for Syncer {
     }
 }
 
-/// The counters the sync thread keeps, shared with the writer.
+/// The counters the sync thread keeps, shared with the writer: syncs done and failed, syncs
+/// asked for (one per closed chunk), and how many of those the last completed sync covered
+/// (every chunk closed before a sync starts is on the disk when it ends).
+#[derive(Default)]
 struct SyncCounts {
-    done: Arc<AtomicU64>,
-    bad: Arc<AtomicU64>,
-    asked: Arc<AtomicU64>,
-    covered: Arc<AtomicU64>,
+    done: AtomicU64,
+    bad: AtomicU64,
+    asked: AtomicU64,
+    covered: AtomicU64,
 }
 
 /// A registered channel (one topic) of a [`FlightLogWriter`]. Only meaningful to the writer that
@@ -413,8 +400,8 @@ impl<W: Write + Seek> FlightLogWriter<W> {
     pub fn background_syncs(&self) -> (u64, u64) {
         self.syncer.as_ref().map_or((0, 0), |s| {
             (
-                s.completed.load(Ordering::Relaxed),
-                s.failed.load(Ordering::Relaxed),
+                s.counts.done.load(Ordering::Relaxed),
+                s.counts.bad.load(Ordering::Relaxed),
             )
         })
     }
@@ -426,8 +413,8 @@ impl<W: Write + Seek> FlightLogWriter<W> {
     pub fn background_sync_coverage(&self) -> (u64, u64) {
         self.syncer.as_ref().map_or((0, 0), |s| {
             (
-                s.asked.load(Ordering::SeqCst),
-                s.covered.load(Ordering::SeqCst),
+                s.counts.asked.load(Ordering::SeqCst),
+                s.counts.covered.load(Ordering::SeqCst),
             )
         })
     }

@@ -14,11 +14,10 @@ use std::process::ExitCode;
 
 use anyhow::{Context, anyhow};
 use clap::{Args, Subcommand};
-use sepiida_hull::vehicle_sections::{PressureHullSpec, VehicleSections};
+use sepiida_hull::vehicle_sections::{PressureHullSpec, VehicleSections, material_of};
 use sepiida_hull::{Material, MyringHull};
 use sepiida_model::hull_design::{
-    HullMaterial, check_fabrication_factor, check_ovality, check_wall_mm, custom_material,
-    material_by_name,
+    check_fabrication_factor, check_ovality, check_wall_mm, custom_material, material_by_name,
 };
 use sepiida_model::validate::{self, End, Invalid};
 use sepiida_model::{HullShape, PAPER_VEHICLE_TOML};
@@ -252,17 +251,5 @@ fn material(args: &HullArgs) -> Result<Option<Material>, Invalid> {
         } else {
             return Ok(None);
         };
-    Ok(Some(match checked {
-        HullMaterial::Aluminium6061T6 => Material::aluminium_6061_t6(),
-        HullMaterial::Custom {
-            yield_pa,
-            youngs_pa,
-            poisson,
-        } => Material {
-            name: "custom material".into(),
-            yield_pa,
-            youngs_pa,
-            poisson,
-        },
-    }))
+    Ok(Some(material_of(&checked, "custom material")))
 }
